@@ -151,8 +151,10 @@ def _run_distributed(jobs, call, on_done, scheduler, workers):
                                            dashboard_address=None, silence_logs=logging.CRITICAL)
                 except KeyboardInterrupt:
                     # Ctrl-C while the cluster started: Dask closes the half-started cluster at
-                    # exit and reports its workers' unfinished start as an ignored exception
+                    # exit and reports its workers' unfinished start as an ignored exception,
+                    # or through asyncio's logger ("Task exception was never retrieved")
                     sys.unraisablehook = _quiet_unraisable
+                    logging.getLogger("asyncio").setLevel(logging.CRITICAL)
                     raise
             client = Client(cluster)
         else:
