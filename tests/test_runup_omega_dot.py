@@ -305,3 +305,79 @@ def test_ross_ksdt_on_the_rigid_disk(disk_exact):
         assert _relerr(on, disk_exact[d]) > 1e-2, d
     ross_lin = RD.linear("ross", *_disk_args(DISK_T)) * (DISK_UNB.me / ME_SMALL)
     assert _relerr(on, ross_lin) < 5e-5
+
+
+@pytest.mark.parametrize("term", [False, True], ids=["term_off", "term_on"])
+def test_full_cage_model_armature_drive_equals_numpy(default_model, term):
+    """The bundled cage rotor driven on the five armature bodies (the default drive: the
+    torque reaches the rest of the rotor through the shaft, the armature couplings and the
+    rings' bars). Exudyn's RigidBodySpringDamper turns a transmitted torque with its marker
+    0's frame, so a coupling carrying tau gave the neighbouring body tau x (relative tilt):
+    1.0e-4 .. 2.4e-4 from the NumPy engine at every dt, 1.6e-4 .. 3.8e-4 with the couplings'
+    markers swapped (a linear reference with that term added matched the old full model to
+    1e-5). With the torques about each body's own axis (axis_torque_correction): measured
+    5.8e-6 .. 2.7e-5 at dt 2.5e-5 (1.2e-5 .. 7e-5 at 5e-5: the per-step lag of the
+    correction under the start's torsional vibration)."""
+    s = assemble(default_model)
+    kw = dict(duration=0.03, dt=2.5e-5, unbalances=[Unbalance(8, 1e-3)])
+    spec = RunupSpec(SpeedRamp(9000.0, 0.05), omega_dot_term=term, **kw)
+    lin = run_runup(s, spec, engine="numpy", progress=False)
+    full = run_runup(s, spec, engine="exudyn-full", progress=False, rel_tol=1e-8, abs_tol=1e-8)
+    assert np.max(np.abs(lin.v[:, 3::6])) > 1.0        # the drive does excite torsion
+    for nd in (3, 6, 8, 10, 17):
+        i = [6 * (nd - 1) + k for k in (1, 2, 4, 5)]
+        err = _relerr(full.q[:, i], lin.q[:, i])
+        assert err < 4e-5, (nd, err)
+
+
+def _connector_rhs(marker0_on_b: bool, tilts, dphi, kt):
+    """Exudyn's generalized forces (ODE2 RHS, Exudyn order X Y Z a b c per node) of two
+    rigid bodies on one RigidBodySpringDamper with a torsional spring only."""
+    import exudyn as exu
+    import exudyn.itemInterface as ii
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    markers = []
+    for z, (a, b), c in ((0.0, tilts[0], 0.0), (0.3, tilts[1], dphi)):
+        nd = mbs.AddNode(ii.NodeRigidBodyRxyz(referenceCoordinates=[0, 0, z, 0, 0, 0],
+                                              initialCoordinates=[0, 0, 0, a, b, c]))
+        body = mbs.AddObject(ii.ObjectRigidBody(nodeNumber=nd, mass=1.0, inertia=[1, 1, 1, 0, 0, 0]))
+        markers.append(mbs.AddMarker(ii.MarkerBodyRigid(bodyNumber=body, localPosition=[0, 0, 0.15 - z])))
+    mbs.AddObject(ii.ObjectConnectorRigidBodySpringDamper(
+        markerNumbers=markers[::-1] if marker0_on_b else markers, stiffness=np.diag([0, 0, 0, 0, 0, kt]),
+        damping=np.zeros((6, 6)), useIntrinsicFormulation=False))
+    mbs.Assemble()
+    sim = exu.MainSolverStatic()
+    sim.InitializeSolver(mbs, exu.SimulationSettings())
+    sim.ComputeODE2RHS(mbs)
+    return np.asarray(sim.GetSystemResidual())
+
+
+@pytest.mark.parametrize("marker0_on_b", [False, True], ids=["a_first", "b_first"])
+def test_axis_torque_correction_is_exudyns_connector_moment(marker0_on_b):
+    """The correction's pattern from Exudyn itself: two rigid bodies (paper nodes 1, 2) on
+    a torsional RigidBodySpringDamper, tilted (theta, psi) and twisted by dphi. Without the
+    correction the body of marker 1 gets tau about the other body's axis (Q_theta =
+    tau psi_other, Q_psi = tau (theta_own - theta_other)); with tau times
+    axis_torque_correction each body gets the torque about its own axis (Q_theta =
+    tau psi_own, Q_psi = 0), in both marker orders, to second order in the tilts."""
+    from exudyn_rotor.exudyn_build.mapping import block_permutation
+    from exudyn_rotor.runup.exudyn_full import axis_torque_correction
+    kt, dphi = 1e4, 1e-2
+    tilts = [(2e-3, -1e-3), (-5e-4, 1.5e-3)]          # (theta, psi) = Exudyn (a, b)
+    f = _connector_rhs(marker0_on_b, tilts, dphi, kt)
+    q = np.zeros(12)                                   # paper order, 2 nodes
+    q[[4, 5]], q[[10, 11]], q[9] = tilts[0], tilts[1], dphi
+    P = block_permutation(2)
+    tau = {1: kt * dphi, 2: -kt * dphi}               # the torque on each node's body
+    a_nd, b_nd = (2, 1) if marker0_on_b else (1, 2)
+    f_corr = f - P @ (tau[b_nd] * axis_torque_correction(a_nd, b_nd, 12)) @ q
+    body_axis = np.zeros(12)                           # paper order: Q_theta = tau psi_own
+    for nd in (1, 2):
+        body_axis[6 * (nd - 1) + 3] = tau[nd]
+        body_axis[6 * (nd - 1) + 4] = tau[nd] * q[6 * (nd - 1) + 5]
+    ref = P @ body_axis
+    tilt_rows = [3, 4, 9, 10]                          # Exudyn a, b of both nodes
+    assert np.max(np.abs(f[tilt_rows] - ref[tilt_rows])) > 0.2          # old: about the other axis
+    # measured 6.2e-5 N m (second order: tau tilt^2 ~ 4e-4 N m) against corrections of 0.1-0.25
+    assert np.max(np.abs(f_corr[tilt_rows] - ref[tilt_rows])) < 5e-4, (f_corr, ref)

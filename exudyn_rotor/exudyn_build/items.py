@@ -204,9 +204,10 @@ def add_couplings(ex: ExudynRotor) -> dict:
     for j, kt in enumerate(kts):
         ni, nj = a.nodes[j], a.nodes[j + 1]
         mid = [0.5 * (X[ni - 1] + X[nj - 1]), 0.0, 0.0]
-        k6 = mapping.node_matrix_to_exudyn(np.diag([a.k_ax, 0.0, 0.0, kt, a.k_oh, a.k_oh]))
+        k6p = np.diag([a.k_ax, 0.0, 0.0, kt, a.k_oh, a.k_oh])
         ex.couplings[(ni, nj)] = add_connector(ex, add_body_marker(ex, ni, mid), add_body_marker(ex, nj, mid),
-                                               k6, name=f"coupling_{ni}_{nj}")
+                                               mapping.node_matrix_to_exudyn(k6p), name=f"coupling_{ni}_{nj}")
+        ex.axis_connectors.append((ni, nj, k6p, np.zeros((6, 6))))
     return ex.couplings
 
 
@@ -278,6 +279,7 @@ def add_ring_connectors(ex: ExudynRotor) -> dict:
         ex.ring_markers[s.side] = (m0, m1)
         ex.ring_connectors[s.side] = add_connector(ex, m0, m1, mapping.node_matrix_to_exudyn(K6),
                                                    name=f"ring_bars_{s.side}")
+        ex.axis_connectors.append((packet, ring, K6, np.zeros((6, 6))))
     ex.bar_form = "ring"
     return ex.ring_connectors
 

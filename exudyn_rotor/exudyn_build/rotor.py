@@ -36,6 +36,9 @@ class ExudynRotor:
     bar_markers        {(side, index): (marker on packet body, marker on ring body)}
     bar_form           "per-bar" (one connector per bar) or "ring" (one 6x6 per ring)
     ring_connectors    {side: RigidBodySpringDamper index} (ring form: the summed bars)
+    axis_connectors    [(node of marker 0, node of marker 1, K6, C6)] of the connectors whose
+                       moment about the rotor axis is a torque between two bodies (armature
+                       couplings, ring connectors; K6, C6 in paper node order u v w phi theta psi)
     ring_markers       {side: (marker on packet body, marker on ring body)} (ring form)
     ground, ground_markers  ObjectGround index; {paper node: ground MarkerBodyRigid}
     extra_object       ObjectGenericODE2 over all nodes with the model's external and
@@ -71,6 +74,7 @@ class ExudynRotor:
     bar_markers: dict = field(default_factory=dict)
     bar_form: str = "per-bar"
     ring_connectors: dict = field(default_factory=dict)
+    axis_connectors: list = field(default_factory=list)
     ring_markers: dict = field(default_factory=dict)
     ground: int = -1
     ground_markers: dict = field(default_factory=dict)

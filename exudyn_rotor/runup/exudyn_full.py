@@ -36,14 +36,25 @@ Omega' K_acc - sum_b c_b'' K_b: the linear engines' term (none for
 tests/rigid_disk_reference.py; K_acc for True; ROSS's Ksdt for "ross") and minus each
 body's own term for the part of its spin torque that acts on c only (its true spin
 acceleration less its connectors' axial moments), so that torque reaching a body through
-the shaft acts about the body's axis, as a shaft's torsional moment does. Measured
-(tests/test_runup_omega_dot.py): Friswell 5.9.1 with ``drive_distribution="inertia"``
-equals ROSS with and without Ksdt to 7e-7; the bundled cage rotor equals the NumPy engine
-with and without the term to 5e-6 (inertia drive) and 2.4e-4 (drive on the armature:
-torque through bars and couplings, whose moments act along one body's axis; not
-separated further). With the default drive on one node the torsional
-vibration makes the rigid bodies' gyroscopics follow their true spin Omega + phi', a
-torsion-lateral coupling the linear engines lack: 3.6e-3 on Friswell (x0.23 with a 10x
+the shaft acts about the body's axis, as a shaft's torsional moment does.
+
+The connectors that carry a torque between two bodies about the axis (armature
+couplings, ring connectors) get the same treatment: Exudyn's RigidBodySpringDamper turns its moment with marker 0's frame, so the
+body of marker 1 received tau about its neighbour's axis (tau x relative tilt, a term that
+depended on which body is marker 0); one more scalar per connector (its torque, from the
+state like s_b) times :func:`axis_torque_correction` makes it act about each body's own
+axis. Measured (tests/test_runup_omega_dot.py): Friswell 5.9.1 with
+``drive_distribution="inertia"`` equals ROSS with and without Ksdt to 7e-7; the bundled
+cage rotor equals the NumPy engine with and without the term to 5e-6 (inertia drive) and,
+with the drive on the armature (torque through shaft, couplings and bars), to 1.1e-5 ..
+7e-5 at dt 5e-5 and 5.8e-6 .. 2.7e-5 at 2.5e-5 (the per-step lag of s_b and the
+connector torques under the start's torsional vibration; before the connector correction
+1.0e-4 .. 2.4e-4 at every dt, 1.6e-4 .. 3.8e-4 with the couplings' markers swapped).
+Per-bar connectors (``bars="per-bar"``) keep their own geometry (measured: the same
+agreement as the ring form, 6e-6 .. 2.7e-5 at 2.5e-5).
+
+With the default drive on one node the torsional vibration makes the rigid bodies'
+gyroscopics follow their true spin Omega + phi', a torsion-lateral coupling the linear engines lack: 3.6e-3 on Friswell (x0.23 with a 10x
 stiffer torsion, x0.024 with 100x: proportional to phi'), and a linear reference with
 Omega + phi' in the disks' G equals this engine to 8e-5 (the lag of the extrapolated c'').
 
@@ -86,6 +97,25 @@ def intrinsic_acceleration_stiffness(G_rigid: np.ndarray) -> np.ndarray:
     return K
 
 
+def axis_torque_correction(node_a: int, node_b: int, n_dof: int) -> np.ndarray:
+    """Paper-order stiffness per unit axial torque tau_B [N m] on body b of a connector
+    from marker 0 on ``node_a`` to marker 1 on ``node_b``. Exudyn's RigidBodySpringDamper
+    (useIntrinsicFormulation=False) turns its moment with marker 0's frame, so body b gets
+    tau_B about body a's axis: beyond a torque about its own axis, the generalized forces
+    Q_theta_b = tau_B (psi_a - psi_b), Q_psi_b = tau_B (theta_b - theta_a) (Rxyz a = theta,
+    b = psi, first order). Adding tau_B times this matrix to the stiffness removes them:
+    the torque acts about each body's own axis whichever body is marker 0, as a shaft's
+    torsional moment and the linear equations have it."""
+    K = np.zeros((n_dof, n_dof))
+    tha, psa = 6 * (node_a - 1) + 4, 6 * (node_a - 1) + 5
+    thb, psb = 6 * (node_b - 1) + 4, 6 * (node_b - 1) + 5
+    K[thb, psa] += 1.0
+    K[thb, psb] -= 1.0
+    K[psb, thb] += 1.0
+    K[psb, tha] -= 1.0
+    return K
+
+
 #: parts that are Exudyn connectors in the full model (their moments are physical torques)
 CONNECTOR_PARTS = ("bearings", "armature_coupling", "bars")
 
@@ -103,7 +133,9 @@ class OmegaDotObject:
     is its true spin acceleration and tau_b the axial moment of its connectors (physical
     torques, bars and couplings: no such term), linearised from the connectors' parts of
     the assembly. Removing it makes every torque reaching a body act about the body's own
-    axis, as a shaft's torsional moment does. s_b at the end of a step is extrapolated
+    axis, as a shaft's torsional moment does. Likewise + sum_c tau_c K_c for each connector
+    of ``ex.axis_connectors`` (tau_c its torque on marker 1's body, K_c =
+    :func:`axis_torque_correction`). s_b and tau_c at the end of a step are extrapolated
     from the last two steps (2 s_n - s_(n-1), an O(h^2) lag).
 
     Per step (:meth:`update`): two state reads (three with connector damping), a few
@@ -129,12 +161,26 @@ class OmegaDotObject:
                 self.nodes.append(nd)
                 ip.append(G_rigid[6 * (nd - 1) + 4, 6 * (nd - 1) + 5])
                 mats.append(Pa @ Kb @ Pa.T)
-        self.ip = np.array(ip, float)
+        self.n_body = len(self.nodes)
         self.term = bool(np.any(mats[0]))
         phi = [6 * (nd - 1) + 3 for nd in self.nodes]
         parts = [system.parts[k] for k in CONNECTOR_PARTS if k in system.parts]
-        self.K_rows = sum((np.asarray(p_.K)[phi] for p_ in parts), np.zeros((len(phi), system.n_dof)))
-        self.C_rows = sum((np.asarray(p_.C)[phi] for p_ in parts), np.zeros((len(phi), system.n_dof)))
+        K_rows = sum((np.asarray(p_.K)[phi] for p_ in parts), np.zeros((len(phi), system.n_dof)))
+        C_rows = sum((np.asarray(p_.C)[phi] for p_ in parts), np.zeros((len(phi), system.n_dof)))
+        # the connectors' torques about the axis, made to act about each body's own axis:
+        # one more scalar each (-tau_B, extrapolated like s_b) times axis_torque_correction
+        kc, cc = [], []
+        for a_nd, b_nd, K6, C6 in (ex.axis_connectors if self.nodes else []):
+            mats.append(Pa @ axis_torque_correction(a_nd, b_nd, system.n_dof) @ Pa.T)
+            for rows, A6 in ((kc, K6), (cc, C6)):
+                r_ = np.zeros(system.n_dof)       # -tau_B = A6[phi] (x_B - x_A)
+                r_[6 * (b_nd - 1):6 * b_nd] += A6[3]
+                r_[6 * (a_nd - 1):6 * a_nd] -= A6[3]
+                rows.append(r_)
+            ip.append(1.0)
+        self.ip = np.array(ip, float)
+        self.K_rows = np.vstack([K_rows] + kc)
+        self.C_rows = np.vstack([C_rows] + cc)
         nz = np.zeros(mats[0].shape, bool)
         for A in mats:
             nz |= A != 0.0
@@ -183,7 +229,8 @@ class OmegaDotObject:
     def start(self, mbs, omd: float) -> None:
         """Before the first step: every body spins up with Omega' (connectors at rest)."""
         self.x[0] = omd
-        self.x[1:] = -omd
+        self.x[1:] = 0.0
+        self.x[1:1 + self.n_body] = -omd
         self._prev[0] = None
         self._set(mbs)
 
@@ -208,13 +255,13 @@ class OmegaDotObject:
                     x[0] = omd
                     set_values()
             return upd_term
-        c_idx, Wq, Wv = self.c_idx, self.Wq, self.Wv
+        c_idx, Wq, Wv, nb = self.c_idx, self.Wq, self.Wv, self.n_body
         get_a, get_q, get_v = sd.GetODE2Coordinates_tt, sd.GetODE2Coordinates, sd.GetODE2Coordinates_t
 
         def upd(omd: float) -> None:
             # tau_b = -(K q + C v)[phi_b] of the connectors: s_b = c_b'' - tau_b / Ip_b
-            sb = get_a()[c_idx]
-            sb += Wq @ get_q()
+            sb = Wq @ get_q()          # then the connectors' -tau_B
+            sb[:nb] += get_a()[c_idx]
             if Wv is not None:
                 sb += Wv @ get_v()
             prev = box[0]
