@@ -41,7 +41,7 @@ from ..model.errors import InputError
 from ..model.schema import RotorModel, dof_index
 from .induction import InductionMachine
 from .load import Load
-from .supply import TorqueSupply
+from .supply import DirectOnLine, TorqueSupply
 
 ENGINES = ("numpy", "exudyn", "exudyn-linear")
 BETA, GAMMA = 0.25, 0.5
@@ -270,6 +270,51 @@ class Stepper:
         self._Te = Te1
         TL1 = st.load.torque(omL0 + h * acc) if st.load is not None else 0.0
         return om1, Te1, TL1
+
+    def fast_advance(self):
+        """:meth:`advance` as one closure ``adv(t1, om0, omL0)`` (the engines' hot path:
+        the drive's step, the supply voltages and the load torque inlined, each voltage
+        computed once). The same arithmetic in the same order, so bit-identical results;
+        the stepper's ``lam``, ``_Te`` and ``_t`` are kept up to date. Falls back to
+        :meth:`advance` for a torque supply and for a supply with an interruption."""
+        drive, st, h, J = self.drive, self.st, self.h, self.J
+        sup = drive.supply
+        if not self._electrical or getattr(sup, "interruption", None) is not None:
+            return self.advance
+        machine, qd = drive.machine, sup.qd_closed
+        if type(sup) is DirectOnLine:   # its qd_closed with the constants taken out
+            c_w, c_ph, c_v = 2 * np.pi * sup.f_hz, float(np.radians(sup.switch_angle_deg)), sup.V_peak
+            cos, sin = math.cos, math.sin
+
+            def qd(t: float) -> tuple[float, float]:
+                th = c_w * t + c_ph
+                return c_v * cos(th), -c_v * sin(th)
+        load_torque = st.load.torque_function() if st.load is not None else None
+        step, h_step = None, 0.0        # the machine's trapezoidal stepper and its h
+        t_prev = v_prev = Te_prev = None  # the last step's end: time, voltages, T_e
+
+        def adv(t1: float, om0: float, omL0: float) -> tuple[float, float, float]:
+            nonlocal step, h_step, t_prev, v_prev, Te_prev
+            if t_prev is None:          # the first step (as advance: T_e of lam, t0 = t1 - h)
+                Te0 = self._Te if self._Te is not None else drive.torque(self.lam, om0)
+                t0 = self._t if self._t is not None else t1 - h
+                v0 = qd(t0)
+            else:
+                Te0, t0, v0 = Te_prev, t_prev, v_prev
+            TL0 = load_torque(omL0) if load_torque is not None else 0.0
+            acc = (Te0 - TL0) / J
+            om1 = om0 + h * acc
+            hs = t1 - t0
+            if step is None or abs(h_step - hs) > 1e-9 * hs:
+                step, h_step = machine.trapezoidal_stepper(hs), hs
+            v1 = qd(t1)
+            self.lam, Te1 = step(self.lam, v0, v1, om0, om1)
+            self._t = t_prev = t1
+            self._Te = Te_prev = Te1
+            v_prev = v1
+            TL1 = load_torque(omL0 + h * acc) if load_torque is not None else 0.0
+            return om1, Te1, TL1
+        return adv
 
     def torque_now(self, om: float) -> float:
         """T_e [N m] of the current flux linkages (the cached value of the last step when

@@ -97,44 +97,35 @@ def run_exudyn_linear(st: Structure, drive: Drive, spec: StartSpec, progress: bo
             for ov in (exu.OutputVariableType.Coordinates, exu.OutputVariableType.Coordinates_t)]
     mbs.Assemble()
     sd = mbs.systemData
-    ns = N // k_save + 2
-    LAM = np.zeros((ns, 4)); TE = np.zeros(ns)
-    rec = {"i": 0, "j": 0}
+    lam_rec, te_rec = [], []         # the machine's states at the saved steps (lists: cheap)
     bar = progress_bar(N, "start (exudyn-linear)", progress)
-
-    def store(v, om=None):
-        j = rec["j"]
-        LAM[j] = stp.lam
-        TE[j] = stp.torque_now(float(st.w_speed @ v) if om is None else om)
-        rec["j"] = j + 1
-
     ws, ld, wt = st.w_speed, st.load_dof, st.w_torque
-    get_v, set_param, advance, torque_now = sd.GetODE2Coordinates_t, mbs.SetObjectParameter, stp.advance, \
-        stp.torque_now
+    get_v, set_param, advance, torque_now = sd.GetODE2Coordinates_t, mbs.SetObjectParameter, \
+        stp.fast_advance(), stp.torque_now
+    ws_dot, multiply, keep_lam, keep_te = ws.dot, np.multiply, lam_rec.append, te_rec.append
     fbuf = np.zeros(n)
-    # the rescaled patterns as (set triplets, container, object, parameter) of bound methods
+    # the rescaled patterns as (set triplets, triplets, container, object, parameter)
     rescale = [(p_.mc.SetWithSparseMatrixCSR, p_.trip, p_.mc, p_.obj, p_.name) for p_ in scaled]
+    i_step = 0
 
     def pre_step(mbs_, t):
         # lean: it runs once per step (bound methods, one force buffer: Exudyn copies it)
-        i = rec["i"]
+        nonlocal i_step
         v = get_v()
-        om0 = float(ws @ v)
-        if i % k_save == 0:
-            j = rec["j"]
-            LAM[j] = stp.lam
-            TE[j] = torque_now(om0)
-            rec["j"] = j + 1
+        om0 = float(ws_dot(v))
+        if i_step % k_save == 0:
+            keep_lam(stp.lam)
+            keep_te(torque_now(om0))
         om1, Te1, TL1 = advance(t, om0, float(v[ld]) if ld is not None else om0)
-        np.multiply(wt, Te1, out=fbuf)
+        multiply(wt, Te1, out=fbuf)
         if ld is not None:
             fbuf[ld] -= TL1
         for set_trip, trip, mc, o, name in rescale:
             set_trip(n, n, trip, False, om1)
             set_param(o, name, mc)
         set_param(obj, "forceVector", fbuf)
-        rec["i"] = i + 1
-        if bar is not None and rec["i"] % 500 == 0:
+        i_step += 1
+        if bar is not None and i_step % 500 == 0:
             bar.update(500)
         return True
 
@@ -155,10 +146,12 @@ def run_exudyn_linear(st: Structure, drive: Drive, spec: StartSpec, progress: bo
     if not ok:
         raise RuntimeError(f"Exudyn start (linear) stopped at t = {solver.it.currentTime:.6g} s: "
                            f"{solver.GetErrorString()}; try a smaller --dt")
-    store(np.asarray(sd.GetODE2Coordinates_t()))              # the final state
+    keep_lam(stp.lam)                                          # the final state
+    keep_te(torque_now(float(ws @ np.asarray(sd.GetODE2Coordinates_t()))))
+    LAM, TE = np.array(lam_rec, float).reshape(-1, 4), np.array(te_rec, float)
     dq = np.asarray(mbs.GetSensorStoredData(sens[0]))
     dv = np.asarray(mbs.GetSensorStoredData(sens[1]))
-    j = rec["j"]
+    j = len(te_rec)
     t_mach = np.r_[np.arange(0, N, k_save), N][:j] * h       # when the machine states were kept
     if len(dq) != j or np.max(np.abs(dq[:, 0] - t_mach)) > 1e-3 * h:
         raise RuntimeError(f"sensor samples ({len(dq)}) do not match the machine's ({j}); use --save-every 1")

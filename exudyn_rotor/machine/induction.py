@@ -158,7 +158,10 @@ class InductionMachine:
         """A function ``(lam0, v0, v1, omega0, omega1) -> (lam1, T_e1)`` doing
         :meth:`trapezoidal_step` over the fixed step h [s] and :meth:`torque_scalar` of the
         result, with every speed-independent constant precomputed (the engines' hot path;
-        lam1 a tuple of floats)."""
+        lam1 a tuple of floats). The complex 2x2 solve on (z_s, z_r) is written out in real
+        arithmetic: CPython's complex products and quotient (Smith's algorithm) operation
+        for operation, so the result is bit-identical to the complex form, about 2x faster
+        (no complex objects)."""
         a11, a12, a21, a22 = self._A0c
         a, b = self._Linv_s
         p = float(self.pole_pairs)
@@ -166,18 +169,38 @@ class InductionMachine:
         c11, c12, c21 = 1.0 + hh * a11, hh * a12, hh * a21
         m11, m12, m21 = 1.0 - hh * a11, -hh * a12, -hh * a21
         kT = 1.5 * p
+        er = 1.0 + hh * a22             # real parts of 1 + hh (a22 - i p w) ...
+        m22r = 1.0 - hh * a22           # ... and of 1 - hh (a22 - i p w)
+        mp = -p
+        d0 = m11 * m22r - m12 * m21     # real part of det (its imaginary part is m11 m22i)
 
         def step(lam0, v0, v1, omega0, omega1):
             l0, l1, l2, l3 = lam0
-            zs0 = complex(l0, l1)
-            zr0 = complex(l2, l3)
-            r_s = c11 * zs0 + c12 * zr0 + hh * complex(v0[0] + v1[0], v0[1] + v1[1])
-            r_r = c21 * zs0 + (1.0 + hh * complex(a22, -p * omega0)) * zr0
-            m22 = 1.0 - hh * complex(a22, -p * omega1)
-            det = m11 * m22 - m12 * m21
-            zs1 = (r_s * m22 - m12 * r_r) / det
-            zr1 = (m11 * r_r - m21 * r_s) / det
-            q0, q1, q2, q3 = zs1.real, zs1.imag, zr1.real, zr1.imag
+            # r_s = c11 z_s0 + c12 z_r0 + hh (v0 + v1)
+            rsr = c11 * l0 + c12 * l2 + hh * (v0[0] + v1[0])
+            rsi = c11 * l1 + c12 * l3 + hh * (v0[1] + v1[1])
+            # r_r = c21 z_s0 + (1 + hh (a22 - i p omega0)) z_r0
+            ei0 = hh * (mp * omega0)
+            rrr = c21 * l0 + (er * l2 - ei0 * l3)
+            rri = c21 * l1 + (er * l3 + ei0 * l2)
+            # m22 = 1 - hh (a22 - i p omega1), det = m11 m22 - m12 m21
+            m22i = 0.0 - hh * (mp * omega1)
+            di = m11 * m22i
+            # z_s1 = (r_s m22 - m12 r_r) / det, z_r1 = (m11 r_r - m21 r_s) / det
+            n1r = rsr * m22r - rsi * m22i - m12 * rrr
+            n1i = rsr * m22i + rsi * m22r - m12 * rri
+            n2r = m11 * rrr - m21 * rsr
+            n2i = m11 * rri - m21 * rsi
+            if abs(d0) >= abs(di):
+                ratio = di / d0
+                den = d0 + di * ratio
+                q0, q1 = (n1r + n1i * ratio) / den, (n1i - n1r * ratio) / den
+                q2, q3 = (n2r + n2i * ratio) / den, (n2i - n2r * ratio) / den
+            else:
+                ratio = d0 / di
+                den = d0 * ratio + di
+                q0, q1 = (n1r * ratio + n1i) / den, (n1i * ratio - n1r) / den
+                q2, q3 = (n2r * ratio + n2i) / den, (n2i * ratio - n2r) / den
             return (q0, q1, q2, q3), kT * (q1 * (a * q0 + b * q2) - q0 * (a * q1 + b * q3))
         return step
 

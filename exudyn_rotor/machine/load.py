@@ -33,3 +33,14 @@ class Load:
         if n == 1:
             return self.torque_at_ref * omega / self.ref_speed
         return self.torque_at_ref * omega * abs(omega) / self.ref_speed ** 2
+
+    def torque_function(self):
+        """:meth:`torque` as a plain function of omega with the kind resolved (the start
+        engines' hot path; the same arithmetic)."""
+        n, T, ref = KINDS[self.kind], self.torque_at_ref, self.ref_speed
+        if n == 0:
+            return lambda omega: T if omega > 0 else 0.0
+        if n == 1:
+            return lambda omega: T * omega / ref
+        ref2 = ref ** 2
+        return lambda omega: T * omega * abs(omega) / ref2

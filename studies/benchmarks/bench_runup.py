@@ -16,6 +16,10 @@ ripple, bundled rotor (108 DOF). Rows (all trapezoidal Newmark, same loads):
 * exudyn-linear (motor drive): the same engine with a Kloss motor drive (Omega, Omega' and
                       the loads from the state each step, the varying matrices rescaled);
                       its cost per step against the scheduled ramp's (target <= 1.5)
+* exudyn-linear START (machine): the machine-coupled DOL start of exudyn_rotor.machine
+                      (fifth-order machine stepped in the PreStep, the model's load), the same
+                      duration and step; its cost per step against the scheduled ramp's
+                      (issue 12 target <= 1.5; also studies/benchmarks/bench_startup.py)
 * exudyn-full ring  : the multibody model with one summed 6x6 connector per ring
 * exudyn-full per-bar: the same engine with the 124 bar connectors
 * exudyn-full ring (Omega' term): the ring form with ``omega_dot_term=True``
@@ -121,6 +125,9 @@ def main(argv=None) -> int:
     pm = LinearRunup(system, spec(a.duration, MotorDrive.kloss(2000.0, 0.1, 9000.0)))
     pf = LinearRunup(system, spec(a.full_duration))
     pfo = LinearRunup(system, spec(a.full_duration, omega_dot_term=True))
+    from exudyn_rotor.machine import dol_for
+    from exudyn_rotor.machine.engines import Drive, StartSpec, machine_from_model, run_start
+    mach = machine_from_model(model)
     runs = {
         "exact step": lambda: exact_step_rate(p),
         "numpy (spectral)": lambda: integrate_newmark(p, progress=False, method="spectral"),
@@ -128,6 +135,9 @@ def main(argv=None) -> int:
         "exudyn-linear (schedule)": lambda: run_exudyn_linear(p, progress=False),
         "exudyn-linear (per-step, former)": lambda: run_exudyn_linear(p, progress=False, schedule=False),
         "exudyn-linear (motor drive)": lambda: run_exudyn_linear(pm, progress=False),
+        "exudyn-linear START (machine)": lambda: run_start(model, Drive(mach, dol_for(mach)),
+                                                           StartSpec(a.duration, a.dt), engine="exudyn-linear",
+                                                           progress=False, system=system),
         "exudyn-full ring": lambda: run_exudyn_full(pf, progress=False, bars="ring"),
         "exudyn-full per-bar": lambda: run_exudyn_full(pf, progress=False, bars="per-bar"),
         "exudyn-full ring (Omega' term)": lambda: run_exudyn_full(pfo, progress=False, bars="ring"),
@@ -151,7 +161,7 @@ def main(argv=None) -> int:
         r = last[name]
         if name == "exact step":
             agree = f"final q vs LU {np.max(np.abs(r - ref.q[-1])) / np.max(np.abs(ref.q[-1])):.1e}"
-        elif name == "exudyn-linear (motor drive)":
+        elif name in ("exudyn-linear (motor drive)", "exudyn-linear START (machine)"):
             agree = f"speed at end {r.speed[-1] * 30 / np.pi:.0f} rpm"
         elif name == "exudyn-full ring (Omega' term)":
             agree = f"term changes q by {relerr(r.q, last['exudyn-full ring'].q):.1e}"
@@ -180,6 +190,9 @@ def main(argv=None) -> int:
         print(f"ratio {label:<32} = {val:6.2f} [{lo:.2f} .. {hi:.2f}]{t}")
     cost, lo, hi = per_round("exudyn-linear (schedule)", "exudyn-linear (motor drive)")
     print(f"cost per step exudyn-linear motor drive / ramp = {cost:6.2f} [{lo:.2f} .. {hi:.2f}]  "
+          f"(target <= 1.5: {'MET' if cost <= 1.5 else 'NOT MET'})")
+    cost, lo, hi = per_round("exudyn-linear (schedule)", "exudyn-linear START (machine)")
+    print(f"cost per step exudyn-linear START / ramp       = {cost:6.2f} [{lo:.2f} .. {hi:.2f}]  "
           f"(target <= 1.5: {'MET' if cost <= 1.5 else 'NOT MET'})")
     rel = med["exudyn-full ring"] / med["numpy (LU, former)"]
     print(f"ratio exudyn-full ring / numpy (LU)    = {rel:6.2f}  (issue 10 machine: former 0.49; "
