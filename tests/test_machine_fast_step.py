@@ -82,3 +82,26 @@ def test_fast_advance_equals_advance(model, supply, kind):
         assert ra == rb and tuple(a.lam) == tuple(b.lam) and a.torque_now(om) == b.torque_now(om)
         om, omL = ra[0], 0.9 * ra[0] - 0.1
     assert np.any(np.asarray(a.lam) != 0.0) or supply == "kloss"
+
+
+@pytest.mark.parametrize("method", ["spectral", "lu"])
+@pytest.mark.parametrize("save_every", [1, 7])
+def test_numpy_start_history_layout(model, method, save_every):
+    """Both NumPy methods share one time loop (machine.core._march): the saved instants are
+    0, k h, 2k h, ... and always the end N h; the first row is the initial state (at rest
+    relative to the spin omega0); the machine's torque at t = 0 is the drive's. The two
+    methods agree to their documented difference (spectral vs LU, 1e-8 relative here)."""
+    from exudyn_rotor.machine.core import StartSpec, run_numpy
+    mach = machine_from_model(model)
+    st = structure_from_model(model, system=assemble(model), load=load_from_model(model))
+    N, h = 250, 1e-4
+    r = run_numpy(st, Drive(mach, dol_for(mach)), StartSpec(N * h, h, save_every=save_every),
+                  progress=False, method=method, omega0=2.0)
+    want = np.r_[np.arange(0, N, save_every), N] * h
+    assert np.array_equal(r.t, np.unique(want))
+    assert r.meta["method"] == method and r.n_steps == N
+    assert np.max(np.abs(r.q[0])) < 1e-12 and abs(r.speed[0] - 2.0) < 1e-12 and r.torque[0] == 0.0
+    assert np.all(np.isfinite(r.q)) and len(r.lam) == len(r.t) == len(r.torque)
+    other = run_numpy(st, Drive(mach, dol_for(mach)), StartSpec(N * h, h, save_every=save_every),
+                      progress=False, method="lu" if method == "spectral" else "spectral", omega0=2.0)
+    assert np.max(np.abs(other.torque - r.torque)) < 1e-8 * np.max(np.abs(r.torque))

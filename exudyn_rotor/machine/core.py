@@ -402,83 +402,92 @@ def _initial(st: Structure, stp: Stepper, drive: Drive, omega0: float):
     return q, v, a, drive.torque(stp.lam, om)
 
 
-def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bool, omega0: float):
-    from .spectral import step
+def _march(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float, method: str,
+           stepper_for) -> StartResult:
+    """The scaffolding of the NumPy start: initial state, time loop, saved history,
+    progress bar, timing, result. ``stepper_for(stp, q, v, a, N)`` returns the method's
+    ``(step, x0, xv0, to_paper)``: ``step(i, t) -> (x, xv, Te1)`` advances the machine and
+    the structure to t = i h (and checks for divergence), x/xv are its coordinates and
+    rates (z-space for the spectral method), ``to_paper`` maps saved rows to paper
+    coordinates."""
     h = spec.dt
     N = spec.n_steps()
     k_save = max(1, int(spec.save_every))
     stp = Stepper(st, drive, h)
     q, v, a, Te0 = _initial(st, stp, drive, omega0)
-    z, zv, za = sp.Vinv @ q, sp.Vinv @ v, sp.Vinv @ a
-    # machine speed and load speed = W2 @ zv (one product; the load row repeats the speed
-    # without a load)
-    W2 = np.vstack([st.w_speed @ sp.V, sp.V[st.load_dof] if st.load is not None else st.w_speed @ sp.V])
-    Fw = sp.V.T @ st.w_torque                             # z-space load vectors
-    Fl = sp.V[st.load_dof] if st.load is not None else None
+    step, x, xv, to_paper = stepper_for(stp, q, v, a, N)
     ns = N // k_save + 2
-    T = np.zeros(ns); Z = np.zeros((ns, len(z))); ZV = np.zeros_like(Z)
+    T = np.zeros(ns); X = np.zeros((ns, len(x))); XV = np.zeros_like(X)
     LAM = np.zeros((ns, 4)); TE = np.zeros(ns)
-    T[0], Z[0], ZV[0], TE[0] = 0.0, z, zv, Te0
+    T[0], X[0], XV[0], TE[0] = 0.0, x, xv, Te0
     j = 1
     bar = progress_bar(N, "start (numpy)", progress)
     t0 = time.perf_counter()
     for i in range(1, N + 1):
         t = i * h
-        om0, omL0 = (W2 @ zv).tolist()
-        om1, Te1, TL1 = stp.advance(t, om0, omL0)
-        r = Te1 * Fw if Fl is None else Te1 * Fw - TL1 * Fl
-        z, zv, za = step(sp, r, z, zv, za, om1)
-        if (i % CHECK_EVERY == 0 or i == N) and not math.isfinite(float(z @ z)):
-            raise RuntimeError(f"start diverged by t = {t:.6g} s (non-finite state); try a smaller --dt")
+        x, xv, Te1 = step(i, t)
         if i % k_save == 0 or i == N:
-            T[j], Z[j], ZV[j], LAM[j], TE[j] = t, z, zv, stp.lam, Te1
+            T[j], X[j], XV[j], LAM[j], TE[j] = t, x, xv, stp.lam, Te1
             j += 1
         if bar is not None and i % 500 == 0:
             bar.update(500)
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.update(N - bar.n); bar.close()
-    return finish_result(st, T[:j], Z[:j] @ sp.V.T, ZV[:j] @ sp.V.T, LAM[:j], TE[:j], "numpy", N, wall, h,
-                         meta={"method": "spectral"})
+    return finish_result(st, T[:j], to_paper(X[:j]), to_paper(XV[:j]), LAM[:j], TE[:j], "numpy", N, wall, h,
+                         meta={"method": method})
+
+
+def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bool, omega0: float):
+    from .spectral import step as spectral_step
+
+    def stepper_for(stp, q, v, a, N):
+        z, zv, za = sp.Vinv @ q, sp.Vinv @ v, sp.Vinv @ a
+        # machine speed and load speed = W2 @ zv (one product; the load row repeats the
+        # speed without a load)
+        W2 = np.vstack([st.w_speed @ sp.V, sp.V[st.load_dof] if st.load is not None else st.w_speed @ sp.V])
+        Fw = sp.V.T @ st.w_torque                             # z-space load vectors
+        Fl = sp.V[st.load_dof] if st.load is not None else None
+        state = [z, zv, za]
+
+        def step(i, t):
+            z, zv, za = state
+            om0, omL0 = (W2 @ zv).tolist()
+            om1, Te1, TL1 = stp.advance(t, om0, omL0)
+            r = Te1 * Fw if Fl is None else Te1 * Fw - TL1 * Fl
+            z, zv, za = state[:] = spectral_step(sp, r, z, zv, za, om1)
+            if (i % CHECK_EVERY == 0 or i == N) and not math.isfinite(float(z @ z)):
+                raise RuntimeError(f"start diverged by t = {t:.6g} s (non-finite state); try a smaller --dt")
+            return z, zv, Te1
+        return step, z, zv, lambda Z: Z @ sp.V.T
+
+    return _march(st, drive, spec, progress, omega0, "spectral", stepper_for)
 
 
 def _run_lu(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float):
     h = spec.dt
-    N = spec.n_steps()
-    k_save = max(1, int(spec.save_every))
     b, g = BETA, GAMMA
     c_m, c_c = 1.0 / (b * h * h), g / (b * h)
-    stp = Stepper(st, drive, h)
-    n = st.M.shape[0]
-    q, v, a, Te0 = _initial(st, stp, drive, omega0)
-    ns = N // k_save + 2
-    T = np.zeros(ns); Q = np.zeros((ns, n)); V = np.zeros((ns, n))
-    LAM = np.zeros((ns, 4)); TE = np.zeros(ns)
-    T[0], Q[0], V[0], TE[0] = 0.0, q, v, Te0
-    j = 1
-    bar = progress_bar(N, "start (numpy)", progress)
-    t0 = time.perf_counter()
     S0 = c_m * st.M + c_c * st.C0 + st.K          # S = S0 + Omega S1 (one pattern per run)
     S1 = c_c * st.G + st.Kc
-    for i in range(1, N + 1):
-        t = i * h
-        om1, Te1, f = stp.inputs(t, v)
-        C = st.C0 + om1 * st.G
-        S = S0 + om1 * S1
-        rhs = (f + st.M @ (c_m * q + v / (b * h) + (0.5 / b - 1.0) * a)
-               + C @ (c_c * q + (g / b - 1.0) * v + h * (0.5 * g / b - 1.0) * a))
-        q1 = sla.lu_solve(sla.lu_factor(S, check_finite=False), rhs, check_finite=False)
-        a1 = c_m * (q1 - q) - v / (b * h) - (0.5 / b - 1.0) * a
-        v = v + h * ((1.0 - g) * a + g * a1)
-        q, a = q1, a1
-        if not np.all(np.isfinite(q)):
-            raise RuntimeError(f"start diverged at t = {t:.6g} s (non-finite state); try a smaller --dt")
-        if i % k_save == 0 or i == N:
-            T[j], Q[j], V[j], LAM[j], TE[j] = t, q, v, stp.lam, Te1
-            j += 1
-        if bar is not None and i % 500 == 0:
-            bar.update(500)
-    wall = time.perf_counter() - t0
-    if bar is not None:
-        bar.update(N - bar.n); bar.close()
-    return finish_result(st, T[:j], Q[:j], V[:j], LAM[:j], TE[:j], "numpy", N, wall, h, meta={"method": "lu"})
+
+    def stepper_for(stp, q, v, a, N):
+        state = [q, v, a]
+
+        def step(i, t):
+            q, v, a = state
+            om1, Te1, f = stp.inputs(t, v)
+            C = st.C0 + om1 * st.G
+            S = S0 + om1 * S1
+            rhs = (f + st.M @ (c_m * q + v / (b * h) + (0.5 / b - 1.0) * a)
+                   + C @ (c_c * q + (g / b - 1.0) * v + h * (0.5 * g / b - 1.0) * a))
+            q1 = sla.lu_solve(sla.lu_factor(S, check_finite=False), rhs, check_finite=False)
+            a1 = c_m * (q1 - q) - v / (b * h) - (0.5 / b - 1.0) * a
+            v = v + h * ((1.0 - g) * a + g * a1)
+            state[:] = q1, v, a1
+            if not np.all(np.isfinite(q1)):
+                raise RuntimeError(f"start diverged at t = {t:.6g} s (non-finite state); try a smaller --dt")
+            return q1, v, Te1
+        return step, q, v, lambda X: X
+
+    return _march(st, drive, spec, progress, omega0, "lu", stepper_for)
