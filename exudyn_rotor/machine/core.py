@@ -41,7 +41,7 @@ from ..model.errors import InputError
 from ..model.schema import RotorModel, dof_index
 from .induction import InductionMachine
 from .load import Load
-from .supply import TorqueSupply
+from .supply import DirectOnLine, TorqueSupply
 
 ENGINES = ("numpy", "exudyn", "exudyn-linear")
 BETA, GAMMA = 0.25, 0.5
@@ -271,6 +271,51 @@ class Stepper:
         TL1 = st.load.torque(omL0 + h * acc) if st.load is not None else 0.0
         return om1, Te1, TL1
 
+    def fast_advance(self):
+        """:meth:`advance` as one closure ``adv(t1, om0, omL0)`` (the engines' hot path:
+        the drive's step, the supply voltages and the load torque inlined, each voltage
+        computed once). The same arithmetic in the same order, so bit-identical results;
+        the stepper's ``lam``, ``_Te`` and ``_t`` are kept up to date. Falls back to
+        :meth:`advance` for a torque supply and for a supply with an interruption."""
+        drive, st, h, J = self.drive, self.st, self.h, self.J
+        sup = drive.supply
+        if not self._electrical or getattr(sup, "interruption", None) is not None:
+            return self.advance
+        machine, qd = drive.machine, sup.qd_closed
+        if type(sup) is DirectOnLine:   # its qd_closed with the constants taken out
+            c_w, c_ph, c_v = 2 * np.pi * sup.f_hz, float(np.radians(sup.switch_angle_deg)), sup.V_peak
+            cos, sin = math.cos, math.sin
+
+            def qd(t: float) -> tuple[float, float]:
+                th = c_w * t + c_ph
+                return c_v * cos(th), -c_v * sin(th)
+        load_torque = st.load.torque_function() if st.load is not None else None
+        step, h_step = None, 0.0        # the machine's trapezoidal stepper and its h
+        t_prev = v_prev = Te_prev = None  # the last step's end: time, voltages, T_e
+
+        def adv(t1: float, om0: float, omL0: float) -> tuple[float, float, float]:
+            nonlocal step, h_step, t_prev, v_prev, Te_prev
+            if t_prev is None:          # the first step (as advance: T_e of lam, t0 = t1 - h)
+                Te0 = self._Te if self._Te is not None else drive.torque(self.lam, om0)
+                t0 = self._t if self._t is not None else t1 - h
+                v0 = qd(t0)
+            else:
+                Te0, t0, v0 = Te_prev, t_prev, v_prev
+            TL0 = load_torque(omL0) if load_torque is not None else 0.0
+            acc = (Te0 - TL0) / J
+            om1 = om0 + h * acc
+            hs = t1 - t0
+            if step is None or abs(h_step - hs) > 1e-9 * hs:
+                step, h_step = machine.trapezoidal_stepper(hs), hs
+            v1 = qd(t1)
+            self.lam, Te1 = step(self.lam, v0, v1, om0, om1)
+            self._t = t_prev = t1
+            self._Te = Te_prev = Te1
+            v_prev = v1
+            TL1 = load_torque(omL0 + h * acc) if load_torque is not None else 0.0
+            return om1, Te1, TL1
+        return adv
+
     def torque_now(self, om: float) -> float:
         """T_e [N m] of the current flux linkages (the cached value of the last step when
         electrical), the drive's torque at speed om [rad/s] otherwise."""
@@ -357,83 +402,92 @@ def _initial(st: Structure, stp: Stepper, drive: Drive, omega0: float):
     return q, v, a, drive.torque(stp.lam, om)
 
 
-def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bool, omega0: float):
-    from .spectral import step
+def _march(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float, method: str,
+           stepper_for) -> StartResult:
+    """The scaffolding of the NumPy start: initial state, time loop, saved history,
+    progress bar, timing, result. ``stepper_for(stp, q, v, a, N)`` returns the method's
+    ``(step, x0, xv0, to_paper)``: ``step(i, t) -> (x, xv, Te1)`` advances the machine and
+    the structure to t = i h (and checks for divergence), x/xv are its coordinates and
+    rates (z-space for the spectral method), ``to_paper`` maps saved rows to paper
+    coordinates."""
     h = spec.dt
     N = spec.n_steps()
     k_save = max(1, int(spec.save_every))
     stp = Stepper(st, drive, h)
     q, v, a, Te0 = _initial(st, stp, drive, omega0)
-    z, zv, za = sp.Vinv @ q, sp.Vinv @ v, sp.Vinv @ a
-    # machine speed and load speed = W2 @ zv (one product; the load row repeats the speed
-    # without a load)
-    W2 = np.vstack([st.w_speed @ sp.V, sp.V[st.load_dof] if st.load is not None else st.w_speed @ sp.V])
-    Fw = sp.V.T @ st.w_torque                             # z-space load vectors
-    Fl = sp.V[st.load_dof] if st.load is not None else None
+    step, x, xv, to_paper = stepper_for(stp, q, v, a, N)
     ns = N // k_save + 2
-    T = np.zeros(ns); Z = np.zeros((ns, len(z))); ZV = np.zeros_like(Z)
+    T = np.zeros(ns); X = np.zeros((ns, len(x))); XV = np.zeros_like(X)
     LAM = np.zeros((ns, 4)); TE = np.zeros(ns)
-    T[0], Z[0], ZV[0], TE[0] = 0.0, z, zv, Te0
+    T[0], X[0], XV[0], TE[0] = 0.0, x, xv, Te0
     j = 1
     bar = progress_bar(N, "start (numpy)", progress)
     t0 = time.perf_counter()
     for i in range(1, N + 1):
         t = i * h
-        om0, omL0 = (W2 @ zv).tolist()
-        om1, Te1, TL1 = stp.advance(t, om0, omL0)
-        r = Te1 * Fw if Fl is None else Te1 * Fw - TL1 * Fl
-        z, zv, za = step(sp, r, z, zv, za, om1)
-        if (i % CHECK_EVERY == 0 or i == N) and not math.isfinite(float(z @ z)):
-            raise RuntimeError(f"start diverged by t = {t:.6g} s (non-finite state); try a smaller --dt")
+        x, xv, Te1 = step(i, t)
         if i % k_save == 0 or i == N:
-            T[j], Z[j], ZV[j], LAM[j], TE[j] = t, z, zv, stp.lam, Te1
+            T[j], X[j], XV[j], LAM[j], TE[j] = t, x, xv, stp.lam, Te1
             j += 1
         if bar is not None and i % 500 == 0:
             bar.update(500)
     wall = time.perf_counter() - t0
     if bar is not None:
         bar.update(N - bar.n); bar.close()
-    return finish_result(st, T[:j], Z[:j] @ sp.V.T, ZV[:j] @ sp.V.T, LAM[:j], TE[:j], "numpy", N, wall, h,
-                         meta={"method": "spectral"})
+    return finish_result(st, T[:j], to_paper(X[:j]), to_paper(XV[:j]), LAM[:j], TE[:j], "numpy", N, wall, h,
+                         meta={"method": method})
+
+
+def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bool, omega0: float):
+    from .spectral import step as spectral_step
+
+    def stepper_for(stp, q, v, a, N):
+        z, zv, za = sp.Vinv @ q, sp.Vinv @ v, sp.Vinv @ a
+        # machine speed and load speed = W2 @ zv (one product; the load row repeats the
+        # speed without a load)
+        W2 = np.vstack([st.w_speed @ sp.V, sp.V[st.load_dof] if st.load is not None else st.w_speed @ sp.V])
+        Fw = sp.V.T @ st.w_torque                             # z-space load vectors
+        Fl = sp.V[st.load_dof] if st.load is not None else None
+        state = [z, zv, za]
+
+        def step(i, t):
+            z, zv, za = state
+            om0, omL0 = (W2 @ zv).tolist()
+            om1, Te1, TL1 = stp.advance(t, om0, omL0)
+            r = Te1 * Fw if Fl is None else Te1 * Fw - TL1 * Fl
+            z, zv, za = state[:] = spectral_step(sp, r, z, zv, za, om1)
+            if (i % CHECK_EVERY == 0 or i == N) and not math.isfinite(float(z @ z)):
+                raise RuntimeError(f"start diverged by t = {t:.6g} s (non-finite state); try a smaller --dt")
+            return z, zv, Te1
+        return step, z, zv, lambda Z: Z @ sp.V.T
+
+    return _march(st, drive, spec, progress, omega0, "spectral", stepper_for)
 
 
 def _run_lu(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float):
     h = spec.dt
-    N = spec.n_steps()
-    k_save = max(1, int(spec.save_every))
     b, g = BETA, GAMMA
     c_m, c_c = 1.0 / (b * h * h), g / (b * h)
-    stp = Stepper(st, drive, h)
-    n = st.M.shape[0]
-    q, v, a, Te0 = _initial(st, stp, drive, omega0)
-    ns = N // k_save + 2
-    T = np.zeros(ns); Q = np.zeros((ns, n)); V = np.zeros((ns, n))
-    LAM = np.zeros((ns, 4)); TE = np.zeros(ns)
-    T[0], Q[0], V[0], TE[0] = 0.0, q, v, Te0
-    j = 1
-    bar = progress_bar(N, "start (numpy)", progress)
-    t0 = time.perf_counter()
     S0 = c_m * st.M + c_c * st.C0 + st.K          # S = S0 + Omega S1 (one pattern per run)
     S1 = c_c * st.G + st.Kc
-    for i in range(1, N + 1):
-        t = i * h
-        om1, Te1, f = stp.inputs(t, v)
-        C = st.C0 + om1 * st.G
-        S = S0 + om1 * S1
-        rhs = (f + st.M @ (c_m * q + v / (b * h) + (0.5 / b - 1.0) * a)
-               + C @ (c_c * q + (g / b - 1.0) * v + h * (0.5 * g / b - 1.0) * a))
-        q1 = sla.lu_solve(sla.lu_factor(S, check_finite=False), rhs, check_finite=False)
-        a1 = c_m * (q1 - q) - v / (b * h) - (0.5 / b - 1.0) * a
-        v = v + h * ((1.0 - g) * a + g * a1)
-        q, a = q1, a1
-        if not np.all(np.isfinite(q)):
-            raise RuntimeError(f"start diverged at t = {t:.6g} s (non-finite state); try a smaller --dt")
-        if i % k_save == 0 or i == N:
-            T[j], Q[j], V[j], LAM[j], TE[j] = t, q, v, stp.lam, Te1
-            j += 1
-        if bar is not None and i % 500 == 0:
-            bar.update(500)
-    wall = time.perf_counter() - t0
-    if bar is not None:
-        bar.update(N - bar.n); bar.close()
-    return finish_result(st, T[:j], Q[:j], V[:j], LAM[:j], TE[:j], "numpy", N, wall, h, meta={"method": "lu"})
+
+    def stepper_for(stp, q, v, a, N):
+        state = [q, v, a]
+
+        def step(i, t):
+            q, v, a = state
+            om1, Te1, f = stp.inputs(t, v)
+            C = st.C0 + om1 * st.G
+            S = S0 + om1 * S1
+            rhs = (f + st.M @ (c_m * q + v / (b * h) + (0.5 / b - 1.0) * a)
+                   + C @ (c_c * q + (g / b - 1.0) * v + h * (0.5 * g / b - 1.0) * a))
+            q1 = sla.lu_solve(sla.lu_factor(S, check_finite=False), rhs, check_finite=False)
+            a1 = c_m * (q1 - q) - v / (b * h) - (0.5 / b - 1.0) * a
+            v = v + h * ((1.0 - g) * a + g * a1)
+            state[:] = q1, v, a1
+            if not np.all(np.isfinite(q1)):
+                raise RuntimeError(f"start diverged at t = {t:.6g} s (non-finite state); try a smaller --dt")
+            return q1, v, Te1
+        return step, q, v, lambda X: X
+
+    return _march(st, drive, spec, progress, omega0, "lu", stepper_for)
