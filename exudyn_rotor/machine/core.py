@@ -373,37 +373,54 @@ CHECK_EVERY = 64          # steps between the spectral path's finiteness checks
 
 
 def run_numpy(st: Structure, drive: Drive, spec: StartSpec, progress: bool = True,
-              omega0: float = 0.0, method: str = "lu") -> StartResult:
+              omega0: float = 0.0, method: str = "lu", q0=None) -> StartResult:
     """The NumPy reference: Newmark on the assembled matrices. ``method``: ``"lu"``
     (default: S(Omega) LU-factorised every step, any matrices; equals the Exudyn engine to
     ~4e-9 over a DOL start), ``"spectral"`` (decoupled coordinates, :mod:`.spectral`; no
     factorisation per step, 4-6x faster, but over a whole 3.2 s DOL start of the bundled
     rotor it differs from the LU/Exudyn result by up to 6e-6 of the peak torque, 6e-8 after
     1 s), ``"auto"`` (spectral where it applies: symmetric positive definite S0, skew
-    gyroscopic/circulatory part)."""
+    gyroscopic/circulatory part). ``q0``: the initial displacement (see
+    :func:`initial_displacement`; default at rest, undeformed)."""
     if method not in NUMPY_METHODS:
         raise ValueError(f"method must be one of {NUMPY_METHODS}, not {method!r}")
     if method != "lu":
         from .spectral import split
         sp = split(st.M, st.C0, st.G, st.K, st.Kc, spec.dt)
         if sp is not None:
-            return _run_spectral(st, drive, spec, sp, progress, omega0)
+            return _run_spectral(st, drive, spec, sp, progress, omega0, q0)
         if method == "spectral":
             raise ValueError("the spectral path needs S0 symmetric positive definite and a skew "
                              "gyroscopic/circulatory part; use method='lu'")
-    return _run_lu(st, drive, spec, progress, omega0)
+    return _run_lu(st, drive, spec, progress, omega0, q0)
 
 
-def _initial(st: Structure, stp: Stepper, drive: Drive, omega0: float):
+def initial_displacement(st: Structure, q0) -> np.ndarray:
+    """The start's initial displacement over all of ``st``'s DOFs: None = zeros; else paper
+    coordinates of the rotor (length ``st.n_rotor``, the load angle starts at 0) or of the
+    rotor and the load; finite. An initial deflection is a lateral excitation of a start
+    (the start's torque alone leaves an axisymmetric rotor straight)."""
     n = st.M.shape[0]
-    q = np.zeros(n); v = omega0 * st.e
+    q = np.zeros(n)
+    if q0 is None:
+        return q
+    x = np.asarray(q0, dtype=float).ravel()
+    if len(x) not in (st.n_rotor, n) or not np.all(np.isfinite(x)):
+        raise ValueError(f"q0 must be {st.n_rotor} (rotor) or {n} finite paper coordinates, "
+                         f"got {len(x)}{'' if np.all(np.isfinite(x)) else ' with non-finite values'}")
+    q[:len(x)] = x
+    return q
+
+
+def _initial(st: Structure, stp: Stepper, drive: Drive, omega0: float, q0=None):
+    q = initial_displacement(st, q0); v = omega0 * st.e
     om = float(st.w_speed @ v)
     a = np.linalg.solve(st.M, stp.initial_force(v) - (st.C0 + om * st.G) @ v - (st.K + om * st.Kc) @ q)
     return q, v, a, drive.torque(stp.lam, om)
 
 
 def _march(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float, method: str,
-           stepper_for) -> StartResult:
+           stepper_for, q0=None) -> StartResult:
     """The scaffolding of the NumPy start: initial state, time loop, saved history,
     progress bar, timing, result. ``stepper_for(stp, q, v, a, N)`` returns the method's
     ``(step, x0, xv0, to_paper)``: ``step(i, t) -> (x, xv, Te1)`` advances the machine and
@@ -414,7 +431,7 @@ def _march(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0:
     N = spec.n_steps()
     k_save = max(1, int(spec.save_every))
     stp = Stepper(st, drive, h)
-    q, v, a, Te0 = _initial(st, stp, drive, omega0)
+    q, v, a, Te0 = _initial(st, stp, drive, omega0, q0)
     step, x, xv, to_paper = stepper_for(stp, q, v, a, N)
     ns = N // k_save + 2
     T = np.zeros(ns); X = np.zeros((ns, len(x))); XV = np.zeros_like(X)
@@ -438,7 +455,7 @@ def _march(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0:
                          meta={"method": method})
 
 
-def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bool, omega0: float):
+def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bool, omega0: float, q0=None):
     from .spectral import step as spectral_step
 
     def stepper_for(stp, q, v, a, N):
@@ -461,10 +478,10 @@ def _run_spectral(st: Structure, drive: Drive, spec: StartSpec, sp, progress: bo
             return z, zv, Te1
         return step, z, zv, lambda Z: Z @ sp.V.T
 
-    return _march(st, drive, spec, progress, omega0, "spectral", stepper_for)
+    return _march(st, drive, spec, progress, omega0, "spectral", stepper_for, q0)
 
 
-def _run_lu(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float):
+def _run_lu(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0: float, q0=None):
     h = spec.dt
     b, g = BETA, GAMMA
     c_m, c_c = 1.0 / (b * h * h), g / (b * h)
@@ -490,4 +507,4 @@ def _run_lu(st: Structure, drive: Drive, spec: StartSpec, progress: bool, omega0
             return q1, v, Te1
         return step, q, v, lambda X: X
 
-    return _march(st, drive, spec, progress, omega0, "lu", stepper_for)
+    return _march(st, drive, spec, progress, omega0, "lu", stepper_for, q0)

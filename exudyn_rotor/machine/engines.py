@@ -15,6 +15,7 @@ from .core import (  # noqa: F401 - the public API of the start engines
     Structure,
     armature_weights,
     finish_result,
+    initial_displacement,
     load_from_model,
     machine_from_model,
     progress_bar,
@@ -33,7 +34,8 @@ def run_start(model: RotorModel, drive: Drive, spec: StartSpec, engine: str = "n
     a dense LU per step by default, or the exact decoupled step with ``method='spectral'``), ``exudyn`` (the full multibody model of ``build_exudyn``: bodies turn,
     124 bar connectors), ``exudyn-linear`` (the same linear matrices as ``numpy`` in one sparse
     Exudyn generic ODE2 object; the fast path). ``load``: default = the model's
-    ``[motor.load]``; None = no load."""
+    ``[motor.load]``; None = no load. ``q0=`` (numpy, exudyn): an initial displacement in
+    paper coordinates (:func:`~.core.initial_displacement`), e.g. a lateral deflection."""
     ld = load_from_model(model) if load is ... else load
     if engine == "numpy":
         st = structure_from_model(model, system=system, load=ld)
@@ -41,6 +43,9 @@ def run_start(model: RotorModel, drive: Drive, spec: StartSpec, engine: str = "n
     if engine == "exudyn":
         return run_exudyn(model, drive, spec, load=ld, progress=progress, system=system, **kw)
     if engine == "exudyn-linear":
+        if kw.get("q0") is not None:
+            raise ValueError("engine 'exudyn-linear' starts undeformed (q0 is for 'numpy' and 'exudyn')")
+        kw.pop("q0", None)
         st = structure_from_model(model, system=system, load=ld)
         return run_exudyn_linear(st, drive, spec, progress=progress, **kw)
     raise InputError(model.source, "engine", f"is {engine!r}", " or ".join(ENGINES))

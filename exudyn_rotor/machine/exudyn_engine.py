@@ -157,9 +157,27 @@ def install(em: ExudynMachine, h: float, n_steps: int, save_every: int = 1, bar=
     return rec
 
 
+def set_initial_displacement(em: ExudynMachine, q0) -> None:
+    """After ``mbs.Assemble()`` and ``finalize_mapping(ex)``: start from the paper-coordinate
+    displacement ``q0`` (rotor DOFs, optionally the load angle last; see
+    :func:`~exudyn_rotor.machine.core.initial_displacement`) at rest."""
+    import exudyn as exu
+    from .core import initial_displacement
+    ex, sd = em.ex, em.ex.mbs.systemData
+    q = initial_displacement(em.structure(), q0)
+    x = np.array(sd.GetODE2Coordinates(configuration=exu.ConfigurationType.Initial), dtype=float)
+    n_r = ex.T.shape[0]
+    x[ex.paper_permutation()] = q[:n_r]
+    if em.load_node is not None:
+        x[int(ex.mbs.GetNodeODE2Index(em.load_node))] = q[n_r]
+    for cfg in (exu.ConfigurationType.Initial, exu.ConfigurationType.Current):
+        sd.SetODE2Coordinates(list(x), configuration=cfg)
+
+
 def run_exudyn(model, drive: Drive, spec: StartSpec, load=None, progress: bool = True, system=None,
-               newton_tol: float = 1e-8, sparse: bool = True) -> StartResult:
-    """Start the full multibody rotor (124 bar connectors, rigid bodies, bearings)."""
+               newton_tol: float = 1e-8, sparse: bool = True, q0=None) -> StartResult:
+    """Start the full multibody rotor (124 bar connectors, rigid bodies, bearings);
+    ``q0``: an initial displacement (paper coordinates, default none)."""
     import exudyn as exu
 
     from ..exudyn_build.build import build_exudyn, finalize_mapping
@@ -169,6 +187,8 @@ def run_exudyn(model, drive: Drive, spec: StartSpec, load=None, progress: bool =
     em = add_machine(ex, drive, load)
     ex.mbs.Assemble()
     finalize_mapping(ex)
+    if q0 is not None:
+        set_initial_displacement(em, q0)
     bar = progress_bar(N, "start (exudyn)", progress)
     rec = install(em, h, N, spec.save_every, bar)
     s = default_simulation_settings(N * h, h, integrator="trapezoidal", newton_tol=newton_tol)
