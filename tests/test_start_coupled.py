@@ -119,3 +119,54 @@ def test_numpy_spectral_path_equals_the_lu_path():
     assert np.max(np.abs(a.torque - b.torque)) < 1e-7 * np.max(np.abs(a.torque))
     assert np.max(np.abs(a.q - b.q)) < 1e-7 * np.max(np.abs(a.q))
     assert np.max(np.abs(a.coupling_torque - b.coupling_torque)) < 1e-7 * np.max(np.abs(a.coupling_torque))
+
+
+def _static_lateral_deflection(model, node=8, size=1e-5):
+    """Paper-coordinate static deflection of the bearing-supported shaft under a lateral
+    force at ``node`` (v and w), scaled to ``size`` [m or rad] at its largest."""
+    from exudyn_rotor.assembly.system import assemble
+    from exudyn_rotor.model.schema import dof_index
+    K = assemble(model).K
+    lat = np.array([dof_index(nd, k) for nd in range(1, model.n_nodes + 1) for k in ("v", "w", "theta", "psi")])
+    f = np.zeros(K.shape[0])
+    f[dof_index(node, "v")], f[dof_index(node, "w")] = 1.0, 0.5
+    x = np.linalg.solve(K[np.ix_(lat, lat)], f[lat])
+    q0 = np.zeros(K.shape[0])
+    q0[lat] = x * (size / np.max(np.abs(x)))
+    return q0, lat
+
+
+def test_exudyn_equals_numpy_with_a_lateral_deflection(model):
+    """A DOL start from a lateral deflection: the start torque flows through the armature
+    couplings (Exudyn connectors) and the FE shaft (torques on the spin coordinate c) while
+    the rotor vibrates laterally. The NumPy engine's linear equations have every torque act
+    about its body's own axis; Exudyn, uncorrected, gave a body its torque times the relative
+    tilt to its neighbour (connectors turn their moment with marker 0's frame) as a lateral
+    moment: 7.3e-5 of the lateral motion here; with the run-up's own-axis correction 2.8e-6."""
+    q0, lat = _static_lateral_deflection(model)
+    mach = machine_from_model(model)
+    sp = StartSpec(0.1, 1e-4)
+    r = {}
+    for eng in ("numpy", "exudyn"):
+        d = Drive(mach, dol_for(mach, switch_angle_deg=30.0))
+        r[eng] = run_start(model, d, sp, engine=eng, progress=False, q0=q0)
+    a, b = r["numpy"], r["exudyn"]
+    for x in (a, b):
+        assert np.max(np.abs(x.q[0, :len(q0)] - q0)) == 0.0
+    # the lateral motion is a vibration of the order of the deflection, not a rest
+    la, lb = a.q[:, lat], b.q[:, lat]
+    assert np.max(np.abs(la[-1] - q0[lat])) > 0.1 * np.max(np.abs(q0))
+    assert np.max(np.abs(la - lb)) < 1e-5 * np.max(np.abs(la))
+    for x, y in ((a.speed, b.speed), (a.torque, b.torque), (a.coupling_torque, b.coupling_torque)):
+        assert np.max(np.abs(x - y)) < 1e-6 * np.max(np.abs(x))
+
+
+def test_initial_displacement_refused_when_wrong():
+    from exudyn_rotor.machine.engines import initial_displacement
+    st = Structure(M=np.eye(3), C0=np.zeros((3, 3)), G=np.zeros((3, 3)), K=np.zeros((3, 3)),
+                   Kc=np.zeros((3, 3)), w_torque=np.ones(3) / 3, w_speed=np.ones(3) / 3, e=np.ones(3), n_rotor=2)
+    assert list(initial_displacement(st, None)) == [0.0, 0.0, 0.0]
+    assert list(initial_displacement(st, [1.0, 2.0])) == [1.0, 2.0, 0.0]
+    for bad in ([1.0], [1.0, np.nan], [1.0, 2.0, 3.0, 4.0]):
+        with pytest.raises(ValueError, match="q0"):
+            initial_displacement(st, bad)

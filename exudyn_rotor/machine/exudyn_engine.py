@@ -1,11 +1,24 @@
 """The machine inside Exudyn: the rotor of :func:`exudyn_rotor.build_exudyn` driven by the
 fifth-order machine through a PreStep user function (see :mod:`.engines` for why).
 
-Only the PUBLIC handles of the build are used (``ex.mbs``, ``ex.nodes``, ``ex.node_markers``,
-``ex.system``, ``ex.T`` after ``finalize_mapping``, ``ex.set_spin_speed``). What is added:
+Only the PUBLIC handles of the build are used (``ex.mbs``, ``ex.nodes``, ``ex.system``,
+``ex.axis_connectors``, ``ex.T`` and ``ex.ode2_index`` after ``finalize_mapping``,
+``ex.set_spin_speed``). What is added:
 
-* a ``LoadTorqueVector`` (body-fixed, about the rotor axis = Exudyn Z) on each armature
-  node's marker, carrying its length share of the air-gap torque;
+* the run-up's :class:`~exudyn_rotor.runup.exudyn_full.OmegaDotObject` (without the
+  Omega' term): its force vector carries each armature node's length share of the air-gap
+  torque on the node's spin coordinate c, and its stiffness, updated once per step, makes
+  every torque reaching a rigid body act about the body's own axis, as in the linear
+  equations of the NumPy engine: the torques on c only (drive, the FE shaft's torsion, the
+  load coupling) and the connectors' moments, which Exudyn's RigidBodySpringDamper turns with
+  marker 0's frame (``ex.axis_connectors``,
+  :func:`~exudyn_rotor.runup.exudyn_full.axis_torque_correction`). Without it a body got
+  its start torque times a tilt (its own, or relative to its neighbour) as a lateral
+  moment. Measured (a DOL start from a static lateral deflection, 0.1 s, bundled rotor,
+  tests/test_start_coupled.py), exudyn vs numpy, largest lateral difference / largest
+  lateral motion: 7.3e-5 uncorrected, 2.7e-5 with the bodies' own term only, 2.8e-6 with
+  both at dt 1e-4 (1.5e-6 at 5e-5: the one-step lag of the extrapolated torques); speed,
+  air-gap and coupling torques unchanged (4e-9, 2e-10, 3e-9);
 * with a load: a one-coordinate ``NodeGenericODE2`` (the load angle) and an
   ``ObjectGenericODE2`` over [the coupling node, the load node] holding the load inertia,
   the coupling spring-damper between the node's spin angle c and the load angle, and the
@@ -46,7 +59,8 @@ class ExudynMachine:
     ex: object
     drive: Drive
     weights: dict
-    torque_loads: dict
+    acc: object                # the OmegaDotObject: drive torques and the own-axis stiffness
+    torque_index: np.ndarray   # its force-vector index of each armature node's c (weights' order)
     load: object = None
     load_node: int | None = None
     load_object: int | None = None
@@ -60,13 +74,17 @@ class ExudynMachine:
 
 
 def add_machine(ex, drive: Drive, load=None) -> ExudynMachine:
-    """Add the machine's torque loads (and the load inertia) to an unassembled ``ex``."""
+    """Add the machine's torque loads (on the run-up's OmegaDotObject, which also makes every
+    torque act about its body's own axis; see the module docstring) and the load inertia to an
+    unassembled ``ex``."""
     import exudyn.itemInterface as ii
+
+    from ..runup.exudyn_full import OmegaDotObject
     mbs = ex.mbs
     w = armature_weights(ex.model)
-    loads = {nd: mbs.AddLoad(ii.LoadTorqueVector(markerNumber=ex.node_markers[nd], bodyFixed=True,
-                                                 loadVector=[0.0, 0.0, 0.0])) for nd in w}
-    em = ExudynMachine(ex=ex, drive=drive, weights=w, torque_loads=loads, load=load)
+    acc = OmegaDotObject(ex, term=False)
+    em = ExudynMachine(ex=ex, drive=drive, weights=w, acc=acc,
+                       torque_index=acc.local([dof_index(nd, "phi") for nd in w]), load=load)
     if load is not None:
         em.load_node = mbs.AddNode(ii.NodeGenericODE2(numberOfODE2Coordinates=1, referenceCoordinates=[0.0],
                                                       initialCoordinates=[0.0], initialCoordinates_t=[0.0]))
@@ -95,6 +113,10 @@ class _Recorder:
         self.n_r = self.st.n_rotor
         self.perm = np.argmax(ex.T, axis=1)
         self.i_load = int(mbs.GetNodeODE2Index(em.load_node)) if em.load is not None else None
+        em.acc.finalize(ex)
+        self.update_axes = em.acc.updater(mbs, self.sd)
+        self.torque_dofs = np.array([dof_index(nd, "phi") for nd in em.weights], dtype=int)
+        self.force = np.zeros(em.acc.n)
         ns = n_steps // self.k + 2
         n = self.st.M.shape[0]
         self.T = np.zeros(ns); self.Q = np.zeros((ns, n)); self.V = np.zeros((ns, n))
@@ -113,8 +135,8 @@ class _Recorder:
     def apply(self, om, f):
         em = self.em
         em.ex.set_spin_speed(om)
-        for nd, ld in em.torque_loads.items():
-            em.ex.mbs.SetLoadParameter(ld, "loadVector", [0.0, 0.0, float(f[dof_index(nd, "phi")])])
+        self.force[em.torque_index] = f[self.torque_dofs]
+        em.acc.set_force(em.ex.mbs, self.force)
         if em.load is not None:
             fv = [0.0] * 7
             fv[6] = float(f[self.n_r])
@@ -132,6 +154,7 @@ class _Recorder:
         i = self.i
         v = self.store(i * self.h) if i % self.k == 0 else self.paper(self.sd.GetODE2Coordinates_t())
         om1, _, f = self.stp.inputs(t, v)
+        self.update_axes(0.0)
         self.apply(om1, f)
         self.i = i + 1
         if self.bar is not None and self.i % 500 == 0:
@@ -153,6 +176,7 @@ def install(em: ExudynMachine, h: float, n_steps: int, save_every: int = 1, bar=
     their own PreStep function calls the recorder from it instead (``rec(mbs, t)``)."""
     rec = _Recorder(em, h, n_steps, save_every, bar)
     rec.apply(0.0, rec.stp.initial_force(rec.paper(rec.sd.GetODE2Coordinates_t())))
+    em.acc.start(em.ex.mbs, 0.0)
     em.ex.mbs.SetPreStepUserFunction(rec)
     return rec
 
