@@ -696,3 +696,36 @@ def repaired_fit(model: RotorModel, data: MeasuredData, target: Target, effects:
             break
         out, cur, th = (r, new), r, r.theta
     return out
+
+
+def effect_search(model: RotorModel, data: MeasuredData, target: Target, effects: list,
+                  asm: CachedAssembler) -> tuple | None:
+    """A candidate's own base search: :func:`global_p_search` on the model WITH ``effects``
+    (theta = ln p and the effect parameters, the same Sobol design, ICP and robust
+    assignment of all measured modes as the base fit), then pairs at its best point
+    (:func:`final_pairing`) restricted to ``target``'s modes and a least-squares fit on
+    them. An effect that moves every mode of a family (shear flexibility lowers each
+    bending mode by 1-2 %) leaves no pairs for the base fit's p to start a candidate from:
+    the base search then pairs only a few modes, or p absorbs the effect; searched with
+    the effect on, the same data pair at once. Returns (FitResult, Target) with the
+    target's labels, else None."""
+    if data is None or target.n == 0:
+        return None
+    # the search needs no pairs (``target`` may come from another mesh of the same rotor)
+    free = Target(target.f_meas, target.sigma, target.labels, target.speed_rpm,
+                  np.zeros((model.n_dof, target.n)), target.f_meas)
+    pb = Problem(model, free, effects=effects, assembler=asm)
+    space = SearchSpace(model, data, target.speed_rpm, asm, problem=pb,
+                        sigma_of=dict(zip(target.labels, target.sigma)))
+    sr = global_p_search(space)
+    modal = modal_of(pb.model(sr.theta), target.speed_rpm)
+    pairing = final_pairing(modal, data, space.sigma)
+    keep = set(target.labels)
+    new = make_target(modal, pairing, data, target.speed_rpm,
+                      exclude={m.label for m in data.modes if m.label not in keep})
+    if new.labels != target.labels:
+        return None
+    new = Target(target.f_meas, target.sigma, target.labels, target.speed_rpm, new.ref_shapes,
+                 new.ref_freq, new.mac, target.sigma_assumed, target.sensor_idx,
+                 target.meas_shapes)
+    return Problem(model, new, effects=effects, assembler=asm).fit(theta0=sr.theta), new

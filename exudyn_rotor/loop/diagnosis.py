@@ -52,14 +52,15 @@ from ..assembly.system import assemble
 from ..model.errors import MeasuredDataError
 from ..model.schema import RotorModel
 from .effects.spin_speed import speed_offset
-from .basefit import (BaseFit, data_sigma, final_pairing, guarded_base_fit,  # noqa: F401
-                      make_target, modal_of, pair_for_fit)
+from .basefit import (BaseFit, data_sigma, effect_search, final_pairing,  # noqa: F401
+                      guarded_base_fit, make_target, modal_of, pair_for_fit)
 from .effects import EFFECTS, get_effect
 from .locate import ring_dynamics, summarise, support_dynamics
 from .measured import MeasuredData
 from .mesh import map_data, mesh_check, refine_model
 from .pairing import Pairing
 from .selection import (ALPHA_FIT, DBIC_MIN, Candidate, accept, add_effect, bic,  # noqa: F401
+                        make_candidate,
                         fit_effect, holdout, repair_candidates, residual_tests)
 from .sensitivity import CachedAssembler
 from .updating import ASSUMED_REL_STD, RIGID_HZ, FitResult, Problem, Target
@@ -243,6 +244,9 @@ NOISE_RERUN = (0.5, 2.0)   # re-run with the estimated noise outside this ratio 
 STRUCTURED_SHARE = 0.5     # one location explaining this share: a residual is not noise
 GATED_MAX_SHARE = 0.2      # a gate dropping more than this share of the pairs drops the signal
 NOISE_MAX_REL = 3e-3       # an estimated frequency scatter above 0.3 % is not taken for noise
+#: effects that change the model's form (every mode of a family moves, no location): each
+#: gets a global search of its own (p and its parameters, basefit.effect_search)
+FORM_EFFECTS = ("shear_deformation",)
 
 
 @dataclass
@@ -445,6 +449,33 @@ def _mesh_step(model, data, speed, asm, rel_std, bf: BaseFit, msgs):
     return mc, model, data, bf
 
 
+def _form_search(model, data, target: Target, cands: list, base: FitResult, asm) -> list:
+    """Candidates of a ``FORM_EFFECTS`` effect whose residual is not yet noise are searched
+    globally with the effect on (:func:`basefit.effect_search`): the base fit's pairs and p
+    are no start for an effect that moves every bending mode beyond the noise (the base
+    search then pairs a minority of the modes, or p absorbs the effect). The searched fit
+    replaces the candidate's when its chi-square is lower (same modes)."""
+    out = list(cands)
+    for k, c in enumerate(out):
+        if c.name not in FORM_EFFECTS or len(c.effects) != 1 or c.ok_fit():
+            continue
+        try:
+            rep = effect_search(model, data, target,
+                                [(get_effect(n), ch) for n, ch in c.effects], asm)
+        except (ValueError, np.linalg.LinAlgError):
+            rep = None
+        if rep is None or not rep[0].chi2 < c.fit.chi2 - 1e-6:
+            continue
+        nc = make_candidate(rep[1], rep[0], base.chi2, screened=c.screened,
+                            alternatives=c.alternatives, notes=list(c.notes))
+        nc.target = rep[1]
+        nc.notes.append(f"{nc.name}: searched globally with the effect on (p and its parameters; "
+                        "the effect moves every mode past the base tuning's pairs)")
+        out[k] = nc
+    out.sort(key=lambda c: c.bic)
+    return out
+
+
 def _select(model, target, base, cands, names, asm, loc, msgs, data=None):
     """Forward selection (verdict, chosen, steps, reasons)."""
     h0, _ = holdout(target, base)
@@ -571,6 +602,7 @@ def _diagnose(model, data, names, progress, rel_std, t0) -> Diagnosis:
         cands.append(fit_effect(model, target, nm, base, asm, data=data, start_fit=bf.robust_fit))
     cands.sort(key=lambda c: c.bic)
     cands = repair_candidates(model, target, cands, base, asm, data)
+    cands = _form_search(model, data, target, cands, base, asm)
     h0, pred0 = holdout(target, base)
     loc = localise(base, target, n_unpaired_measured=len(bf.pairing.unpaired_measured))
     chosen, verdict, reasons, steps, alts = None, "no significant residual", [], [], []
@@ -642,9 +674,16 @@ def candidate_noise(d: Diagnosis) -> dict | None:
     best = min(d.candidates, key=lambda c: c.bic)
     if not best.bic < bic(d.base_fit):
         return None
-    est = _scatter(best.fit, best.target if best.target is not None else d.target,
-                   f"best candidate ({' + '.join(n for n, _ in best.effects)})")
-    return est if est["rel_std"] is not None else None
+    tg = best.target if best.target is not None else d.target
+    est = _scatter(best.fit, tg, f"best candidate ({' + '.join(n for n, _ in best.effects)})")
+    if est["rel_std"] is None:
+        return None
+    try:
+        loc = localise(best.fit, tg)
+        share = loc["top_locations"][0]["score"] if loc["top_locations"] else 0.0
+    except Exception:  # pragma: no cover - an unknown structure counts as structured
+        share = 1.0
+    return {**est, "structured_share": float(share), "structured": bool(share >= STRUCTURED_SHARE)}
 
 
 @blas_limited
@@ -676,10 +715,14 @@ def diagnose(model: RotorModel, data: MeasuredData, effects=None, progress: bool
                  and (unexplained_noise
                       or not NOISE_RERUN[0] <= rs / ASSUMED_REL_STD <= NOISE_RERUN[1]))
         cn = candidate_noise(d) if d.verdict == "unexplained residual" else None
-        if (not rerun and cn is not None
-                and ASSUMED_REL_STD * NOISE_RERUN[1] < cn["rel_std"] <= NOISE_MAX_REL):
-            # the best candidate leaves a plausible noise level well above the assumed one:
-            # the candidates were judged at a noise too small for these data
+        if (not rerun and cn is not None and cn["rel_std"] <= NOISE_MAX_REL
+                and (cn["rel_std"] > ASSUMED_REL_STD * NOISE_RERUN[1]
+                     or (cn["rel_std"] > ASSUMED_REL_STD and not cn["structured"]))):
+            # the best candidate leaves a plausible noise level well above the assumed one,
+            # or above it and without structure (no single location takes STRUCTURED_SHARE
+            # of what it leaves): the candidates were judged at a noise too small for these
+            # data (seed-47 case 7: shear deformation leaves 0.165 % of unstructured scatter,
+            # true noise 0.22 %, judged at the assumed 0.1 %)
             est, rs, rerun, implausible = {**cn, "base_tuning": est}, cn["rel_std"], True, False
         if rerun:
             d = _diagnose(model, data, names, progress, rs, t0)
