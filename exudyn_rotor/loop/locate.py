@@ -30,6 +30,10 @@ DBIC_MIN = 10.0
 MIN_SHARE = 0.5
 N_RESONANCE_GRID = 24   # resonances tried from half the lowest to twice the highest frequency
 G_CLIP = 5.0            # |r^2 / (1 - r^2)| beyond this: the linearisation no longer holds
+#: a frequency-dependent support or ring replaces the best static location only when it
+#: explains at least this share of what the static location leaves (two columns and a
+#: resonance grid always explain a little more than one column)
+DYN_GAIN_MIN = 0.25
 #: the radial DOFs of a bearing block (v, w, theta, psi)
 RADIAL = (1, 2, 4, 5)
 
@@ -165,9 +169,16 @@ def summarise(rows: list[dict], support: list[dict], rr: float, n: int,
     d_static = (top["score"] * rr) if top else 0.0
     best_dyn = next((s for s in support if s["frequency_dependent"]), None)
     best_ring = next((s for s in (rings or []) if s["frequency_dependent"]), None)
+
+    def beats_static(ev) -> bool:
+        gain = ev["chi2_reduction_dynamic"] - d_static
+        return gain > DBIC_MIN and gain >= DYN_GAIN_MIN * max(rr - d_static, 0.0)
+
+    best_dyn = best_dyn if best_dyn is not None and beats_static(best_dyn) else None
+    best_ring = best_ring if best_ring is not None and beats_static(best_ring) else None
     extra = (f" {n_unpaired_measured} measured mode(s) have no partner in the model "
              "(e.g. modes of the supports or rings themselves)." if n_unpaired_measured else "")
-    if best_ring is not None and best_ring["chi2_reduction_dynamic"] - d_static > DBIC_MIN and (
+    if best_ring is not None and (
             best_dyn is None
             or best_ring["chi2_reduction_dynamic"] > best_dyn["chi2_reduction_dynamic"]):
         nodes = best_ring["nodes"]
@@ -182,7 +193,7 @@ def summarise(rows: list[dict], support: list[dict], rr: float, n: int,
                     + extra)
         return {"part": "rings", "nodes": [int(x) for x in nodes], "kind": "mass",
                 "frequency_dependent": True, "sentence": sentence, "evidence": best_ring}
-    if best_dyn is not None and best_dyn["chi2_reduction_dynamic"] - d_static > DBIC_MIN:
+    if best_dyn is not None:
         nodes = best_dyn["nodes"]
         sup = "supports" if len(nodes) > 1 else "support"
         verb = "behave" if len(nodes) > 1 else "behaves"
