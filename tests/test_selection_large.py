@@ -73,8 +73,11 @@ def test_both_bearings_at_40_percent_found_from_frequencies(default_model):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known limit: the two modes the part moves by ~10 % are gated "
-                   "out of the target (basefit._gate), the re-paired fit stops at chi2 ~2600 on 19 modes")
+@pytest.mark.xfail(strict=True, reason="known limit: p is kept at the model (10 of 21 modes paired), "
+                   "2 modes gated; at node 3 the candidate's ICP stops at 10.1 kg with p3 = 1.00 (true "
+                   "0.95), 5 of 21 modes unpaired; a p search at that mass pairs 20 of 21 but leaves a "
+                   "local minimum (p1 0.92, gyration radius 0) with one mode one place off, so the "
+                   "re-paired fit is rejected; the true pairs give chi2 11 on 21 modes")
 def test_heavy_part_at_a_bearing_node_found_at_its_node(default_model):
     """10 kg at node 3 (the drive-end bearing), p within 5 % of the model's: the mass moves
     two modes by about 10 % past the base tuning's pairs (the gate drops them)."""
