@@ -12,8 +12,9 @@
 2. **Noise model**: sigma_i = ``std_hz`` of the data; without it an assumed 0.1 %, then
    estimated from the scatter of the best fit (n - k degrees of freedom) and, where the
    estimate differs by more than a factor 2, or where nothing explains an unstructured
-   residual whose plausible scatter exceeds the assumption, the diagnosis is repeated
-   with it (said in the report).
+   residual whose plausible scatter exceeds the assumption (that of the base tuning, or
+   of the best candidate when it lowers the BIC), the diagnosis is repeated with it (said
+   in the report).
 3. **Significance**: the p-only least-squares residual is *significant* when its
    chi-square p-value, or the Sidak-corrected p-value of its largest normalised error, is
    below ``ALPHA`` (0.5 %); otherwise ``no significant residual`` and no candidate search.
@@ -22,6 +23,8 @@
    discrete choice screened, the best refined and hill-climbed over neighbouring choices;
    the best few whose residual is not yet noise are re-paired (ICP, then re-pairing at
    the fitted model to a fixed point: an effect may move modes past the base pairs);
+   an effect that changes the model's form (``FORM_EFFECTS``: shear deformation moves
+   every bending mode) is searched globally with the effect on (basefit.effect_search);
    BIC = chi2 + k ln n (k counts p too), explained share, leave-one-out hold-out.
 5. **Forward selection**: the best candidate must lower BIC by more than ``DBIC_MIN``,
    lower the hold-out error and identify a parameter; while its residual is still
