@@ -1,6 +1,7 @@
 """Fuzz test of the command line's error contract (issue 8), in the default test run.
 
-Seeded and bounded (a few hundred cases, a time budget): mutated model files (numbers
+Seeded and bounded (a few hundred cases; a fixed number, so that a loaded machine runs the
+same cases, only slower; EXUDYN_ROTOR_FUZZ_BUDGET_S caps the time of a local run): mutated model files (numbers
 replaced by nan/inf/1e300/-1/0/strings, keys deleted, tables duplicated, files
 truncated or not text), mutated measured-data folders (CSV and UFF) and random option
 lists go through ``exudyn_rotor.cli.main(argv)`` in-process. Every case must end as
@@ -44,7 +45,8 @@ SEED = 20261215
 N_MODEL_CASES = 220
 N_DATA_CASES = 70
 N_OPTION_CASES = 110
-BUDGET_S = 55.0          # stop generating new cases after this (a loaded 2-core machine)
+#: no time cap by default: a cap made the number of cases (and the test's verdict) depend on the load
+BUDGET_S = float(__import__("os").environ.get("EXUDYN_ROTOR_FUZZ_BUDGET_S", "inf"))
 
 BAD_NUMBERS = [float("nan"), float("inf"), float("-inf"), 1e300, -1e300, 1e-300, -1, 0, -0.0,
                1e30, 1e-30, 1e31, 2 ** 62, "abc", "1.0", True, [1.0, 2.0], {"x": 1}]
@@ -430,8 +432,8 @@ def test_fuzz_cli(tmp_path):
 # the commands added later: static, response, frf, critical-map, import-ross,
 # export-ross, sweep, start, fatigue, derive
 # ===========================================================================
-N_NEW_CASES = 230
-BUDGET_NEW_S = float(__import__("os").environ.get("EXUDYN_ROTOR_FUZZ_NEW_BUDGET_S", "90"))
+N_NEW_CASES = 170
+BUDGET_NEW_S = float(__import__("os").environ.get("EXUDYN_ROTOR_FUZZ_NEW_BUDGET_S", "inf"))
 #: successful (slow: figures) runs per command at most; the rest are surely-invalid variants
 MAX_OK_RUNS = {"static": 2, "response": 2, "frf": 3, "critical-map": 2, "sweep": 3, "start": 1,
                "fatigue": 4, "import-ross": 6, "export-ross": 6, "derive": 4}
@@ -918,6 +920,6 @@ def test_fuzz_new_commands(tmp_path):
     summary = "; ".join(f"{c}: " + ", ".join(f"{k} {n}" for k, n in sorted(v.items())) for c, v in sorted(per_cmd.items()))
     print(f"\nfuzz (new commands): {total} cases in {dt:.1f} s: {summary}")
     assert not failures, "\n".join(failures[:15])
-    assert total >= 120, f"only {total} cases ran within the budget: {summary}"
+    assert total >= 140, f"only {total} cases ran: {summary}"
     for c in NEW_COMMANDS:
         assert per_cmd.get(c, Counter())["error"] > 0, f"{c}: no refused case ({summary})"
