@@ -125,15 +125,13 @@ def test_detectability_matches_the_generators_signal_to_noise(default_model, tmp
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known (bars): verdict, side and bars lost are right now "
-                   "(the hold-out no longer rejects the candidate), but the frequencies leave the "
-                   "torsion couplings free (p2 fitted 1.7-2.0, true 0.90) and p2 turns the split "
-                   "pairs' shapes: the scan at the fitted p puts the centre 4 bars off (1 bar at "
-                   "the true p); a refit of p to frequencies and shapes at the best positions "
-                   "did not move p2 (tried, not kept)")
 def test_diagnosis_finds_side_position_and_size_with_shapes(default_model, tmp_path):
     """End to end on the independent generator's data (nominal p offset by the generator):
-    side, centre within one bar of an image, bars lost within 0.5 bar (grading.py's "right")."""
+    side, centre within one bar of an image, bars lost within 0.5 bar (grading.py's "right").
+    The frequencies leave the torsion couplings p1, p2 unidentified (collinear); at the values
+    the fit wanders to, p2 turns the split pairs' shapes and the scan put the centre 3-4 bars
+    off: the position is scanned with them held at the model's values, and the note says
+    where the fitted values would have put it."""
     from blind import grading
 
     from exudyn_rotor.loop.report import build_report
@@ -146,6 +144,25 @@ def test_diagnosis_finds_side_position_and_size_with_shapes(default_model, tmp_p
     assert d.verdict == "effect found" and claim
     err = grading.bar_errors(spec["effects"][0], claim[0], 62)
     assert err["side_ok"] and err["position_error"] <= 1.0 and abs(err["bars_lost_error"]) <= 0.5
+    notes = " ".join(n for c in d.candidates if c.name == "broken_bars" for n in c.notes)
+    assert "held at the model's value" in notes
+
+
+def test_held_tuning_note_says_where_the_fitted_values_would_put_the_group():
+    """broken_bars.held_sentence: the same folded position (within POSITION_TOL) is said to be
+    the same; a position more than POSITION_TOL away (in the folded domain) is named."""
+    from types import SimpleNamespace
+
+    from exudyn_rotor.loop.effects.broken_bars import held_sentence
+
+    def scan(c):
+        return SimpleNamespace(count=62, offset=0.0, centre=np.array([c]), chosen=0)
+    vals = {"p1": 0.70, "p2": 1.97}
+    same = held_sentence(scan(12.0), scan(42.5), ["p1", "p2"], vals)   # 42.5 folds to 11.5
+    assert "give the same position" in same and "would" not in same
+    far = held_sentence(scan(15.5), scan(12.5), ["p2"], vals)
+    assert "would put the group centre at bar 16.5" in far and "p2 = 1.97" in far
+    assert "p1" not in far
 
 
 @pytest.mark.slow

@@ -85,6 +85,8 @@ class PositionScan:
     chosen: int
     determined: bool
     shape_sigma: float | None
+    #: a sentence appended to :meth:`sentence` (broken_bars.place: tuning held at its prior)
+    caveat: str | None = None
 
     @property
     def chosen_bar(self) -> int:
@@ -96,6 +98,10 @@ class PositionScan:
 
     def sentence(self) -> str:
         """One plain sentence on what the data say about the position."""
+        s = self._sentence()
+        return f"{s}; {self.caveat}" if self.caveat else s
+
+    def _sentence(self) -> str:
         n = self.chosen_n
         c = self.centre[self.chosen] + 1.0
         what = "frequencies and shapes" if self.shape_sigma is not None else "frequencies"

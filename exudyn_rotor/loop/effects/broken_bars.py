@@ -23,11 +23,29 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cage import group_sizes, scan_positions
+from ..cage import POSITION_TOL, fold, group_sizes, scan_positions
 from .base import Effect, Param, register
 
 GROUP_SIZES = (1, 4)     # adjacent bars in the damaged group (screening)
 MAX_GROUP = 4            # largest group of the local search
+HELD_STD = 1e-3          # prior std (ln p) of a tuning parameter held at the model's value
+HELD_DCHI2 = 9.0         # a held refit this much worse in frequencies (3 sigma) is not used
+
+
+def held_sentence(fitted, held_scan, held: list, values: dict) -> str:
+    """The note on a scan done with unidentified tuning parameters held at their prior:
+    where the scan at the fitted values puts the group, and whether that is elsewhere."""
+    cnt, off = held_scan.count, held_scan.offset
+    a = float(fold(held_scan.centre[held_scan.chosen], cnt, off))
+    b = float(fold(fitted.centre[fitted.chosen], cnt, off))
+    vals = ", ".join(f"{k} = {values[k]:.3g}" for k in held)
+    head = (f"{' and '.join(held)} not identified by the data: the position is scanned with "
+            f"{'them' if len(held) > 1 else 'it'} held at the model's value")
+    if abs(a - b) <= POSITION_TOL + 1e-9:
+        return f"{head} (the fitted {vals} give the same position)"
+    return (f"{head}; the fitted {vals} would put the group centre at bar "
+            f"{fitted.centre[fitted.chosen] + 1:g} (folded {b + 1:g} vs {a + 1:g}): the position "
+            f"rests on parameters the data do not determine")
 
 
 def affected_bars(count: int, bar: int, n_bars: int) -> list[int]:
@@ -80,15 +98,53 @@ class BrokenBars(Effect):
 
     def place(self, model, target, fit, asm=None, use=None):
         """(choice, notes): the fitted group moved to the start bar the data prefer (every
-        position of its side scanned with the fitted bars lost and p, loop/cage.py)."""
+        position of its side scanned with the fitted bars lost and p, loop/cage.py).
+
+        Tuning parameters the fit could not identify (the armature torsion couplings p1, p2
+        are collinear in the frequencies; the fit leaves them wherever the noise puts them)
+        turn the split pairs' shapes and so move the scan's best position: the scan is then
+        done at a refit with those held at the model's values (their prior), and the note
+        says where the fitted values would have put the group (position not determined when
+        that lies more than ``POSITION_TOL`` away)."""
         v = dict(zip(fit.names, fit.values))
         ch = fit.choice
         if "bars_lost" not in v or v["bars_lost"] <= 0.0 or not ch.get("side"):
             return dict(ch), []
+        sc = self._scan(model, target, fit, asm, use)
+        pin, held = self._held_fit(model, target, fit, asm, use)
+        if pin is None:
+            return {**ch, "bar": sc.chosen_bar, "n_bars": sc.chosen_n}, [sc.sentence()]
+        sp = self._scan(model, target, pin, asm, use)
+        sp.caveat = held_sentence(sc, sp, held, v)
+        if sp.caveat and "would" in sp.caveat:
+            sp.determined = False
+        return {**ch, "bar": sp.chosen_bar, "n_bars": sp.chosen_n}, [sp.sentence()]
+
+    def _scan(self, model, target, fit, asm, use):
+        v = dict(zip(fit.names, fit.values))
         p = [v.get(k, model.p[i]) for i, k in enumerate(("p1", "p2", "p3"))]
-        sc = scan_positions(model, target, ch["side"], group_sizes(v["bars_lost"], ch["n_bars"], MAX_GROUP),
-                            float(v["bars_lost"]), p, fit.indices, fit.state.speed_rpm, asm, use=use)
-        return {**ch, "bar": sc.chosen_bar, "n_bars": sc.chosen_n}, [sc.sentence()]
+        ch = fit.choice
+        return scan_positions(model, target, ch["side"], group_sizes(v["bars_lost"], ch["n_bars"], MAX_GROUP),
+                              float(v["bars_lost"]), p, fit.indices, fit.state.speed_rpm, asm, use=use)
+
+    def _held_fit(self, model, target, fit, asm, use):
+        """(refit, names): the fit redone with the base tuning parameters it did not identify
+        held at their prior (the model's values); (None, []) when all were identified or the
+        refit lost its modes."""
+        from ..updating import Problem      # loop.updating imports the effect library
+        held = [i for i, nm in enumerate(fit.names) if nm in ("p1", "p2", "p3") and not fit.identified[i]]
+        if not held:
+            return None, []
+        pb = Problem(model, target, self, fit.choice, asm, use=use)
+        th0 = np.array(fit.theta, float)
+        for i in held:
+            pb.prior_std[i] = HELD_STD
+            th0[i] = pb.theta_prior[i]
+        r = pb.fit(max_iter=40, theta0=th0)
+        vr = dict(zip(r.names, r.values))
+        if not np.isfinite(r.chi2) or vr.get("bars_lost", 0.0) <= 0.0 or r.chi2 > fit.chi2 + HELD_DCHI2:
+            return None, []
+        return r, [fit.names[i] for i in held]
 
     def describe_choice(self, choice):
         return f"{choice.get('side')} side, bars from {choice.get('bar')} ({choice.get('n_bars')} bars)"
