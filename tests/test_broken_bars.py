@@ -187,3 +187,31 @@ def test_position_from_shapes_on_random_faults(default_model, tmp_path):
         errs.append(min(abs(((sc.centre[sc.chosen] - x) + 31) % 62 - 31)
                         for x in cage.image_centres(true_c, 62)))
     assert max(errs) <= 1.0, errs
+
+
+def test_a_loss_at_its_bound_is_scanned_in_larger_groups(default_model, tmp_path):
+    """A fit whose bars lost sits at its bound (2 of a 2-bar group: every bar fully broken)
+    asks for a larger group: the scan tries 3 and 4 bars and, on the generator's 4-bar fault
+    (2.1 bars lost, dense lateral shapes), puts the centre within one bar of an image."""
+    from types import SimpleNamespace
+
+    from exudyn_rotor.loop.effects import get_effect
+    bars = [36, 37, 38, 39]
+    spec, _, data = _case(default_model, tmp_path, bars, [0.5, 0.45, 0.45, 0.5], side="right",
+                          with_shapes=True, sensor_set="lateral_dense", rel_std=5e-4, shape_noise=0.02)
+    asm = CachedAssembler()
+    speed, _ = diagnosis.test_speed(data)
+    bf = guarded_base_fit(default_model, data, speed, asm)
+    eff = get_effect("broken_bars")
+
+    def scan(lost):
+        fit = SimpleNamespace(names=["p1", "p2", "p3", "bars_lost"], values=[*spec["p_true"], lost],
+                              choice={"side": "right", "bar": 6, "n_bars": 2}, indices=bf.fit.indices,
+                              state=SimpleNamespace(speed_rpm=speed))
+        return eff._scan(default_model, bf.target, fit, asm, None)
+    assert set(scan(1.5).n_bars) == {2, 3}
+    sc = scan(2.0)
+    assert set(sc.n_bars) == {3, 4}
+    true_c = (bars[0] - 1) + 1.5
+    err = min(abs(((sc.centre[sc.chosen] - x) + 31) % 62 - 31) for x in cage.image_centres(true_c, 62))
+    assert err <= 1.0, (sc.centre[sc.chosen], true_c)

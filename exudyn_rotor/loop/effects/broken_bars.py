@@ -29,6 +29,7 @@ from .base import Effect, Param, register
 GROUP_SIZES = (1, 4)     # adjacent bars in the damaged group (screening)
 MAX_GROUP = 4            # largest group of the local search
 HELD_STD = 1e-3          # prior std (ln p) of a tuning parameter held at the model's value
+AT_BOUND = 1e-3         # bars_lost within this of n_bars: the group is too small
 HELD_DCHI2 = 9.0         # a held refit this much worse in frequencies (3 sigma) is not used
 
 
@@ -124,8 +125,11 @@ class BrokenBars(Effect):
         v = dict(zip(fit.names, fit.values))
         p = [v.get(k, model.p[i]) for i, k in enumerate(("p1", "p2", "p3"))]
         ch = fit.choice
-        return scan_positions(model, target, ch["side"], group_sizes(v["bars_lost"], ch["n_bars"], MAX_GROUP),
-                              float(v["bars_lost"]), p, fit.indices, fit.state.speed_rpm, asm, use=use)
+        n, b = int(ch["n_bars"]), float(v["bars_lost"])
+        # a loss at its bound (every bar of the group fully broken) asks for a larger group
+        need = n + 0.5 if b >= n - AT_BOUND and n < MAX_GROUP else b
+        return scan_positions(model, target, ch["side"], group_sizes(need, n, MAX_GROUP),
+                              b, p, fit.indices, fit.state.speed_rpm, asm, use=use)
 
     def _held_fit(self, model, target, fit, asm, use):
         """(refit, names): the fit redone with the base tuning parameters it did not identify
