@@ -201,7 +201,8 @@ def fit_effect(model: RotorModel, target: Target, name: str, base_fit: FitResult
     # every bar position, loop/cage.py) moves the best fit there and refits
     place_notes = []
     if hasattr(eff, "place"):
-        ch, place_notes = eff.place(model, target, best, asm, use=use)
+        ch, place_notes = eff.place(model, target, best, asm, use=use,
+                                    problem=lambda c: Problem(model, target, eff, c, asm, use=use))
         if ch != best.choice:
             pb = Problem(model, target, eff, ch, asm, use=use)
             r = pb.fit(max_iter=40, theta0=best.theta)

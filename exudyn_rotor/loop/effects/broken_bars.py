@@ -97,7 +97,7 @@ class BrokenBars(Effect):
         d = abs(ca - cb) % cnt
         return min(d, cnt - d) <= 2.0
 
-    def place(self, model, target, fit, asm=None, use=None):
+    def place(self, model, target, fit, asm=None, use=None, problem=None):
         """(choice, notes): the fitted group moved to the start bar the data prefer (every
         position of its side scanned with the fitted bars lost and p, loop/cage.py).
 
@@ -106,13 +106,14 @@ class BrokenBars(Effect):
         turn the split pairs' shapes and so move the scan's best position: the scan is then
         done at a refit with those held at the model's values (their prior), and the note
         says where the fitted values would have put the group (position not determined when
-        that lies more than ``POSITION_TOL`` away)."""
+        that lies more than ``POSITION_TOL`` away). ``problem(choice)``: the caller's fit
+        problem of this effect at a choice (loop.updating.Problem; without it no refit)."""
         v = dict(zip(fit.names, fit.values))
         ch = fit.choice
         if "bars_lost" not in v or v["bars_lost"] <= 0.0 or not ch.get("side"):
             return dict(ch), []
         sc = self._scan(model, target, fit, asm, use)
-        pin, held = self._held_fit(model, target, fit, asm, use)
+        pin, held = self._held_fit(fit, problem) if problem is not None else (None, [])
         if pin is None:
             return {**ch, "bar": sc.chosen_bar, "n_bars": sc.chosen_n}, [sc.sentence()]
         sp = self._scan(model, target, pin, asm, use)
@@ -131,15 +132,14 @@ class BrokenBars(Effect):
         return scan_positions(model, target, ch["side"], group_sizes(need, n, MAX_GROUP),
                               b, p, fit.indices, fit.state.speed_rpm, asm, use=use)
 
-    def _held_fit(self, model, target, fit, asm, use):
+    def _held_fit(self, fit, problem):
         """(refit, names): the fit redone with the base tuning parameters it did not identify
         held at their prior (the model's values); (None, []) when all were identified or the
         refit lost its modes."""
-        from ..updating import Problem      # loop.updating imports the effect library
         held = [i for i, nm in enumerate(fit.names) if nm in ("p1", "p2", "p3") and not fit.identified[i]]
         if not held:
             return None, []
-        pb = Problem(model, target, self, fit.choice, asm, use=use)
+        pb = problem(fit.choice)
         th0 = np.array(fit.theta, float)
         for i in held:
             pb.prior_std[i] = HELD_STD
