@@ -125,15 +125,13 @@ def test_detectability_matches_the_generators_signal_to_noise(default_model, tmp
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="known (bars): verdict, side and bars lost are right now "
-                   "(the hold-out no longer rejects the candidate), but the frequencies leave the "
-                   "torsion couplings free (p2 fitted 1.7-2.0, true 0.90) and p2 turns the split "
-                   "pairs' shapes: the scan at the fitted p puts the centre 4 bars off (1 bar at "
-                   "the true p); a refit of p to frequencies and shapes at the best positions "
-                   "did not move p2 (tried, not kept)")
 def test_diagnosis_finds_side_position_and_size_with_shapes(default_model, tmp_path):
     """End to end on the independent generator's data (nominal p offset by the generator):
-    side, centre within one bar of an image, bars lost within 0.5 bar (grading.py's "right")."""
+    side, centre within one bar of an image, bars lost within 0.5 bar (grading.py's "right").
+    The frequencies leave the torsion couplings p1, p2 unidentified (collinear); at the values
+    the fit wanders to, p2 turns the split pairs' shapes and the scan put the centre 3-4 bars
+    off: the position is scanned with them held at the model's values, and the note says
+    where the fitted values would have put it."""
     from blind import grading
 
     from exudyn_rotor.loop.report import build_report
@@ -146,6 +144,25 @@ def test_diagnosis_finds_side_position_and_size_with_shapes(default_model, tmp_p
     assert d.verdict == "effect found" and claim
     err = grading.bar_errors(spec["effects"][0], claim[0], 62)
     assert err["side_ok"] and err["position_error"] <= 1.0 and abs(err["bars_lost_error"]) <= 0.5
+    notes = " ".join(n for c in d.candidates if c.name == "broken_bars" for n in c.notes)
+    assert "held at the model's value" in notes
+
+
+def test_held_tuning_note_says_where_the_fitted_values_would_put_the_group():
+    """broken_bars.held_sentence: the same folded position (within POSITION_TOL) is said to be
+    the same; a position more than POSITION_TOL away (in the folded domain) is named."""
+    from types import SimpleNamespace
+
+    from exudyn_rotor.loop.effects.broken_bars import held_sentence
+
+    def scan(c):
+        return SimpleNamespace(count=62, offset=0.0, centre=np.array([c]), chosen=0)
+    vals = {"p1": 0.70, "p2": 1.97}
+    same = held_sentence(scan(12.0), scan(42.5), ["p1", "p2"], vals)   # 42.5 folds to 11.5
+    assert "give the same position" in same and "would" not in same
+    far = held_sentence(scan(15.5), scan(12.5), ["p2"], vals)
+    assert "would put the group centre at bar 16.5" in far and "p2 = 1.97" in far
+    assert "p1" not in far
 
 
 @pytest.mark.slow
@@ -170,3 +187,31 @@ def test_position_from_shapes_on_random_faults(default_model, tmp_path):
         errs.append(min(abs(((sc.centre[sc.chosen] - x) + 31) % 62 - 31)
                         for x in cage.image_centres(true_c, 62)))
     assert max(errs) <= 1.0, errs
+
+
+def test_a_loss_at_its_bound_is_scanned_in_larger_groups(default_model, tmp_path):
+    """A fit whose bars lost sits at its bound (2 of a 2-bar group: every bar fully broken)
+    asks for a larger group: the scan tries 3 and 4 bars and, on the generator's 4-bar fault
+    (2.1 bars lost, dense lateral shapes), puts the centre within one bar of an image."""
+    from types import SimpleNamespace
+
+    from exudyn_rotor.loop.effects import get_effect
+    bars = [36, 37, 38, 39]
+    spec, _, data = _case(default_model, tmp_path, bars, [0.5, 0.45, 0.45, 0.5], side="right",
+                          with_shapes=True, sensor_set="lateral_dense", rel_std=5e-4, shape_noise=0.02)
+    asm = CachedAssembler()
+    speed, _ = diagnosis.test_speed(data)
+    bf = guarded_base_fit(default_model, data, speed, asm)
+    eff = get_effect("broken_bars")
+
+    def scan(lost):
+        fit = SimpleNamespace(names=["p1", "p2", "p3", "bars_lost"], values=[*spec["p_true"], lost],
+                              choice={"side": "right", "bar": 6, "n_bars": 2}, indices=bf.fit.indices,
+                              state=SimpleNamespace(speed_rpm=speed))
+        return eff._scan(default_model, bf.target, fit, asm, None)
+    assert set(scan(1.5).n_bars) == {2, 3}
+    sc = scan(2.0)
+    assert set(sc.n_bars) == {3, 4}
+    true_c = (bars[0] - 1) + 1.5
+    err = min(abs(((sc.centre[sc.chosen] - x) + 31) % 62 - 31) for x in cage.image_centres(true_c, 62))
+    assert err <= 1.0, (sc.centre[sc.chosen], true_c)
