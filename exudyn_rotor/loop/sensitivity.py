@@ -32,7 +32,7 @@ enter linearly); only the eigen-derivative has to be analytic.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.linalg as sla
@@ -143,10 +143,25 @@ class ModalState:
     G: np.ndarray
     K: np.ndarray
     speed_rpm: float
+    _den: dict = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def at_speed(self) -> bool:
         return self.speed_rpm != 0.0
+
+    def speed_terms(self, idx: np.ndarray):
+        """(x^H (2 s M + Omega G) x, x^H G x) of the modes ``idx`` at speed, s = i omega
+        (the parameter-free parts of the eigenvalue derivative; cached per mode)."""
+        miss = [int(k) for k in idx if int(k) not in self._den]
+        if miss:
+            X = self.shapes[:, miss]
+            s = 1j * TWO_PI * self.freq_hz[miss]
+            xm = np.einsum("ij,ij->j", X.conj(), self.M @ X)
+            xg = np.einsum("ij,ij->j", X.conj(), self.G @ X)
+            den = 2.0 * s * xm + self.speed_rpm * RPM * xg
+            self._den.update(zip(miss, zip(den.tolist(), xg.tolist())))
+        out = np.array([self._den[int(k)] for k in idx], complex).reshape(-1, 2)
+        return out[:, 0], out[:, 1]
 
 
 #: standstill modes kept for the gyroscopic problem at speed (modal reduction)
@@ -176,24 +191,122 @@ def solve(M: np.ndarray, G: np.ndarray, K: np.ndarray, speed_rpm: float = 0.0,
     # at 0 Hz; the elastic ones form the Hermitian problem below
     el = lam0 > 1e-8 * max(lam0[-1], 1.0)
     Pe, le = P[:, el], lam0[el]
-    ne = len(le)
     Gr = Pe.T @ G @ Pe
     # first order form A1 z' + A0 z = 0, z = [a', a], A1 = diag(I, Lambda),
     # A0 = [[Omega Gr, Lambda], [-Lambda, 0]] (skew): with v = A1^(1/2) z the matrix
     # H = i A1^(-1/2) A0 A1^(-1/2) is Hermitian and its positive eigenvalues are omega
-    sq = np.sqrt(le)
+    ne = len(le)
+    # x = Pe a, a = Lambda^(-1/2) v_2: the basis B = Pe Lambda^(-1/2) maps v_2 to x
+    mu, Xe = gyroscopic_eigen(le, om * Gr, Pe / np.sqrt(le)[None, :])
+    w = np.r_[np.zeros(nr - ne), mu]
+    X = np.column_stack([P[:, ~el], Xe]) if nr > ne else Xe
+    X = X / np.linalg.norm(X, axis=0)
+    return ModalState(w / TWO_PI, X, w ** 2, M, G, K, float(speed_rpm))
+
+
+#: consecutive eigenvalues of -Hs^2 closer than this (relative) form one cluster whose
+#: invariant subspace is resolved by the Hermitian matrix itself (a near-repeated pair)
+CLUSTER_REL = 1e-3
+#: the real path is used only when the coupling it neglects between clusters bounds the
+#: frequency error below this (relative) and the shape error below 1e-6 rad; else the
+#: complex Hermitian solve
+INVARIANCE_REL = 1e-12
+
+
+def gyroscopic_eigen(lam: np.ndarray, A: np.ndarray, B: np.ndarray | None = None,
+                     real: bool = True):
+    """Positive eigenvalues mu (ascending, rad/s) of H = i Hs, Hs = [[A, S], [-S, 0]],
+    S = diag(sqrt(lam)), A real skew (Omega times the reduced G), and B v_2 for the lower
+    halves v_2 of their unit eigenvectors (columns; B = None: v_2 itself).
+
+    ``real=True`` works in real arithmetic: -Hs^2 = Hs^T Hs is real symmetric with every
+    mu^2 twice; its eigenvectors, grouped into clusters of (near-)equal eigenvalues, span
+    invariant subspaces of Hs, on which the small Hermitian problems give mu and v (a
+    2-cluster in closed form). The coupling that Hs leaves between the computed clusters is
+    measured; when it could move a frequency by more than ``INVARIANCE_REL`` the complex
+    Hermitian eigh of the whole 2n x 2n matrix is used (``real=False``: always).
+    """
+    ne = len(lam)
+    sq = np.sqrt(lam)
+    B = np.eye(ne) if B is None else B
+    if real and ne:
+        out = _gyroscopic_real(lam, sq, A, B)
+        if out is not None:
+            return out
     Hs = np.zeros((2 * ne, 2 * ne))
-    Hs[:ne, :ne] = om * Gr
+    Hs[:ne, :ne] = A
     Hs[:ne, ne:] = np.diag(sq)
     Hs[ne:, :ne] = -np.diag(sq)
     mu, V = np.linalg.eigh(1j * Hs)
     posi = np.nonzero(mu > 0)[0]
     posi = posi[np.argsort(mu[posi])][:ne]
-    w = np.r_[np.zeros(nr - ne), mu[posi]]
-    a = V[ne:, posi] / sq[:, None]          # a = Lambda^(-1/2) v_2
-    X = np.column_stack([P[:, ~el], Pe @ a]) if nr > ne else Pe @ a
-    X = X / np.linalg.norm(X, axis=0)
-    return ModalState(w / TWO_PI, X, w ** 2, M, G, K, float(speed_rpm))
+    V2 = V[ne:, posi]
+    return mu[posi], B @ V2.real + 1j * (B @ V2.imag)
+
+
+def _gyroscopic_real(lam, sq, A, B):
+    """The real path of :func:`gyroscopic_eigen`, or None when its checks fail."""
+    ne = len(lam)
+    N = np.empty((2 * ne, 2 * ne))          # -Hs^2 = [[S^2 - A^2, -A S], [S A, S^2]]
+    N[:ne, :ne] = -(A @ A)
+    N[:ne, :ne].flat[::ne + 1] += lam
+    N[:ne, ne:] = -A * sq[None, :]
+    N[ne:, :ne] = sq[:, None] * A
+    N[ne:, ne:] = np.diag(lam)
+    w2, U = np.linalg.eigh(N)
+    if w2[0] <= 0.0:
+        return None
+    gap = np.diff(w2) > CLUSTER_REL * w2[1:]
+    starts = np.r_[0, np.nonzero(gap)[0] + 1]
+    sizes = np.diff(np.r_[starts, 2 * ne])
+    if np.any(sizes % 2):
+        return None
+    U1, U2 = U[:ne], U[ne:]
+    HU = np.vstack([A @ U1 + sq[:, None] * U2, -sq[:, None] * U1])   # Hs U
+    # the blocks T_c = U_c^T Hs U_c and the residual R = Hs U - U_c T_c (U orthonormal:
+    # |R| = the coupling Hs leaves between clusters)
+    two = sizes == 2
+    i0 = starts[two]
+    ua, ub, ha, hb = U[:, i0], U[:, i0 + 1], HU[:, i0], HU[:, i0 + 1]
+    taa, tab = np.einsum("ij,ij->j", ua, ha), np.einsum("ij,ij->j", ua, hb)
+    tba, tbb = np.einsum("ij,ij->j", ub, ha), np.einsum("ij,ij->j", ub, hb)
+    e2 = np.sum((ha - ua * taa - ub * tba) ** 2) + np.sum((hb - ua * tab - ub * tbb) ** 2)
+    blocks = {}
+    for st, sz in zip(starts[~two], sizes[~two]):
+        Tc = U[:, st:st + sz].T @ HU[:, st:st + sz]
+        e2 += np.sum((HU[:, st:st + sz] - U[:, st:st + sz] @ Tc) ** 2)
+        blocks[st] = Tc
+    e = float(np.sqrt(e2))
+    c = tab
+    # the neglected coupling E moves an eigenvalue by <= |E|^2 / delta and turns its
+    # eigenvector by <= |E| / delta (delta: distance to the other clusters' eigenvalues,
+    # the nearest being a neighbour in the sorted list or a negative one at <= -lo)
+    r = np.sqrt(w2)
+    lo, hi = r[starts], r[starts + sizes - 1]
+    sep = lo[1:] - hi[:-1]
+    delta = np.minimum(np.r_[np.inf, sep], np.r_[sep, np.inf])
+    delta = np.minimum(delta, lo + lo[0])
+    if np.any(delta <= 0) or np.any(e * e > INVARIANCE_REL * lo * delta) or np.any(e > 1e-6 * delta):
+        return None
+    W = B @ U2                              # B v_2 of the real basis vectors
+    mu = np.empty(ne)
+    X = np.empty((B.shape[0], ne), complex)
+    # [[0, c], [-c, 0]]: i Hc (1, b) = mu (1, b) with b = -i sign(c), mu = |c|
+    k = (np.cumsum(sizes // 2) - 1)[two]
+    mu[k] = np.abs(c)
+    X[:, k] = (W[:, i0] - 1j * np.sign(c)[None, :] * W[:, i0 + 1]) / np.sqrt(2.0)
+    col = 0
+    for st, sz in zip(starts, sizes):
+        if sz != 2:
+            m, Y = np.linalg.eigh(1j * blocks[st])
+            pos = np.nonzero(m > 0)[0]
+            if len(pos) != sz // 2:
+                return None
+            mu[col:col + sz // 2] = m[pos]
+            X[:, col:col + sz // 2] = W[:, st:st + sz] @ Y[:, pos]
+        col += sz // 2
+    order = np.argsort(mu, kind="stable")
+    return mu[order], X[:, order]
 
 
 def clusters(freq_hz: np.ndarray, idx, repeated_tol: float) -> list[list[int]]:
@@ -282,22 +395,21 @@ def eigenvalue_derivatives(state: ModalState, idx, dM: np.ndarray | None, dK: np
                 # d omega from stiffness/mass: d lambda / (2 omega); speed term separately
                 out[k] = float((dlam[j] / (2.0 * om) + dom[j]) / TWO_PI)
         return np.array([out[i] for i in idx])
-    Om = state.speed_rpm * RPM
     dOm = dspeed_rpm * RPM
-    res = []
-    for k in idx:
-        x = state.shapes[:, k]
-        w = TWO_PI * state.freq_hz[k]
-        if w <= 0:
-            res.append(0.0)
-            continue
-        s = 1j * w
-        xr = x[nz]
-        num = np.vdot(xr, (s * s * dMr + dKr) @ xr) + s * dOm * np.vdot(x, state.G @ x)
-        den = np.vdot(x, (2.0 * s * state.M + Om * state.G) @ x)
-        ds = -num / den
-        res.append(float(ds.imag / TWO_PI))
-    return np.array(res)
+    idx = np.asarray(idx, int)
+    w = TWO_PI * state.freq_hz[idx]
+    ok = w > 0
+    res = np.zeros(len(idx))
+    if ok.any():
+        ki = idx[ok]
+        s = 1j * w[ok]
+        den, xg = state.speed_terms(ki)
+        Xr = state.shapes[np.ix_(nz, ki)]
+        xdm = np.einsum("ij,ij->j", Xr.conj(), dMr @ Xr)
+        xdk = np.einsum("ij,ij->j", Xr.conj(), dKr @ Xr)
+        ds = -(s * s * xdm + xdk + s * dOm * xg) / den
+        res[ok] = ds.imag / TWO_PI
+    return res
 
 
 def _layers_key(sh) -> tuple:
