@@ -32,6 +32,7 @@ enter linearly); only the eigen-derivative has to be analytic.
 """
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -168,14 +169,54 @@ class ModalState:
 N_REDUCED = 72
 
 
+#: solves kept for repeated evaluations at identical matrices (0: no cache)
+SOLVE_CACHE = 64
+#: the gyroscopic problem in real arithmetic (False: the complex Hermitian eigh; benchmarks)
+REAL_GYRO = True
+_cache: OrderedDict = OrderedDict()
+_weights: dict = {}
+
+
+def _fingerprint(A: np.ndarray) -> float:
+    """A random linear functional of A's entries (a cache key; hits are verified exactly)."""
+    w = _weights.get(A.size)
+    if w is None:
+        w = _weights[A.size] = np.random.default_rng(A.size).uniform(0.5, 1.5, A.size)
+    return float(np.dot(A.ravel(), w))
+
+
+def clear_cache() -> None:
+    """Forget the cached solves (benchmarks time runs from a cold cache)."""
+    _cache.clear()
+
+
 def solve(M: np.ndarray, G: np.ndarray, K: np.ndarray, speed_rpm: float = 0.0,
           n_reduced: int | None = N_REDUCED) -> ModalState:
     """Modes (ascending frequency) of the undamped rotor at ``speed_rpm`` [rpm].
 
     At standstill all modes. At speed the gyroscopic problem is solved in the basis of the
     lowest ``n_reduced`` standstill modes (None: all, i.e. exact); the returned number of
-    modes is then ``n_reduced``.
+    modes is then ``n_reduced``. The last ``SOLVE_CACHE`` solves are kept: the same
+    matrices (compared entry by entry) at the same speed return the same state (treat it
+    as read-only).
     """
+    if not SOLVE_CACHE:
+        return _solve(M, G, K, speed_rpm, n_reduced)
+    key = (float(speed_rpm), n_reduced, M.shape, _fingerprint(M), _fingerprint(K), _fingerprint(G))
+    hit = _cache.get(key)
+    if hit is not None and all(np.array_equal(a, b) for a, b in zip(hit[0], (M, G, K))):
+        _cache.move_to_end(key)
+        return hit[1]
+    st = _solve(M, G, K, speed_rpm, n_reduced)
+    # the cached state holds its own copies (a caller may change its arrays in place later)
+    st.M, st.G, st.K = own = (M.copy(), G.copy(), K.copy())
+    _cache[key] = (own, st)
+    while len(_cache) > SOLVE_CACHE:
+        _cache.popitem(last=False)
+    return st
+
+
+def _solve(M, G, K, speed_rpm, n_reduced) -> ModalState:
     if speed_rpm == 0.0:
         lam, X = sla.eigh(K, M, check_finite=False)
         f = np.sign(lam) * np.sqrt(np.abs(lam)) / TWO_PI
@@ -197,7 +238,7 @@ def solve(M: np.ndarray, G: np.ndarray, K: np.ndarray, speed_rpm: float = 0.0,
     # H = i A1^(-1/2) A0 A1^(-1/2) is Hermitian and its positive eigenvalues are omega
     ne = len(le)
     # x = Pe a, a = Lambda^(-1/2) v_2: the basis B = Pe Lambda^(-1/2) maps v_2 to x
-    mu, Xe = gyroscopic_eigen(le, om * Gr, Pe / np.sqrt(le)[None, :])
+    mu, Xe = gyroscopic_eigen(le, om * Gr, Pe / np.sqrt(le)[None, :], real=REAL_GYRO)
     w = np.r_[np.zeros(nr - ne), mu]
     X = np.column_stack([P[:, ~el], Xe]) if nr > ne else Xe
     X = X / np.linalg.norm(X, axis=0)
@@ -288,23 +329,22 @@ def _gyroscopic_real(lam, sq, A, B):
     delta = np.minimum(delta, lo + lo[0])
     if np.any(delta <= 0) or np.any(e * e > INVARIANCE_REL * lo * delta) or np.any(e > 1e-6 * delta):
         return None
-    W = B @ U2                              # B v_2 of the real basis vectors
+    W = B @ U2 / np.sqrt(2.0)               # B v_2 of the real basis vectors (scaled)
     mu = np.empty(ne)
     X = np.empty((B.shape[0], ne), complex)
     # [[0, c], [-c, 0]]: i Hc (1, b) = mu (1, b) with b = -i sign(c), mu = |c|
-    k = (np.cumsum(sizes // 2) - 1)[two]
+    cols = np.cumsum(sizes // 2) - sizes // 2        # first output column of each cluster
+    k = cols[two]
     mu[k] = np.abs(c)
-    X[:, k] = (W[:, i0] - 1j * np.sign(c)[None, :] * W[:, i0 + 1]) / np.sqrt(2.0)
-    col = 0
-    for st, sz in zip(starts, sizes):
-        if sz != 2:
-            m, Y = np.linalg.eigh(1j * blocks[st])
-            pos = np.nonzero(m > 0)[0]
-            if len(pos) != sz // 2:
-                return None
-            mu[col:col + sz // 2] = m[pos]
-            X[:, col:col + sz // 2] = W[:, st:st + sz] @ Y[:, pos]
-        col += sz // 2
+    X.real[:, k] = W[:, i0]
+    X.imag[:, k] = -np.sign(c)[None, :] * W[:, i0 + 1]
+    for st, sz, col in zip(starts[~two], sizes[~two], cols[~two]):
+        m, Y = np.linalg.eigh(1j * blocks[st])
+        pos = np.nonzero(m > 0)[0]
+        if len(pos) != sz // 2:
+            return None
+        mu[col:col + sz // 2] = m[pos]
+        X[:, col:col + sz // 2] = np.sqrt(2.0) * (W[:, st:st + sz] @ Y[:, pos])
     order = np.argsort(mu, kind="stable")
     return mu[order], X[:, order]
 
