@@ -90,3 +90,25 @@ def test_real_and_complex_paths_agree_on_random_gyroscopic_problems():
         m2, v2 = gyroscopic_eigen(lam, A, real=False)
         assert np.max(np.abs(m1 / m2 - 1)) < 1e-11
         assert np.min(mac(v1, v2)) > 1 - 1e-9
+
+
+def test_solve_cache_returns_equal_matrices_only(default_model, monkeypatch):
+    """A repeated solve at identical matrices returns the cached state; any changed entry,
+    another speed, or a caller changing its arrays afterwards does not reuse it wrongly."""
+    monkeypatch.setattr(sensitivity, "SOLVE_CACHE", 8)
+    sensitivity.clear_cache()
+    M, G, K = CachedAssembler().matrices(default_model)
+    a = solve(M, G, K, 3000.0)
+    assert solve(M.copy(), G.copy(), K.copy(), 3000.0) is a
+    assert solve(M, G, K, 3001.0) is not a
+    K2 = K.copy()
+    K2[10, 10] *= 1 + 1e-15
+    b = solve(M, G, K2, 3000.0)
+    assert b is not a
+    ref = reference(M, G, K2, 3000.0)
+    check(b, *ref)
+    K[10, 10] *= 1.01                      # the caller changes its array in place
+    c = solve(M, G, K, 3000.0)
+    assert c is not a and c.freq_hz[10] != a.freq_hz[10]
+    assert not np.array_equal(a.K, K)      # the cached state kept its own copy
+    sensitivity.clear_cache()
