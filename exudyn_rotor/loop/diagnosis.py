@@ -172,8 +172,10 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     st = base_fit.state
     idx = base_fit.indices
     if st.at_speed:
-        X = np.real(st.shapes[:, idx])
-        X = X / np.sqrt(np.maximum(np.einsum("ij,ij->j", X, st.M @ X), 1e-300))
+        # complex whirl shapes of arbitrary phase: phase-invariant forms x^H A x / x^H M x
+        # (the real part of such a shape is an arbitrary direction of the whirl orbit)
+        X = st.shapes[:, idx]
+        X = X / np.sqrt(np.maximum(np.real(np.einsum("ij,ij->j", X.conj(), st.M @ X)), 1e-300))
     else:
         X = st.shapes[:, idx]
     lam = np.maximum(st.lam[idx], 1e-12)
@@ -197,7 +199,8 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     rows = []
     for label, part, nodes, fam, kind, ix, sub in location_matrices(base_fit.model):
         Xi = X[ix, :]
-        e = np.einsum("ij,ij->j", Xi, sub @ Xi)
+        e = np.real(np.einsum("ij,ij->j", Xi.conj(), sub @ Xi)) if st.at_speed else \
+            np.einsum("ij,ij->j", Xi, sub @ Xi)
         dlnf = 0.5 * e / lam if kind == "K" else -0.5 * e
         c = proj(dlnf * f / sig)
         cc = float(c @ c)

@@ -54,7 +54,7 @@ def support_dynamics(bearings, X: np.ndarray, lam: np.ndarray, f: np.ndarray, si
     for bg in bearings:
         b = slice(6 * (bg.node - 1), 6 * bg.node)
         Xi = X[b, :]
-        e = np.einsum("ij,ij->j", Xi, _radial(bg.K) @ Xi)
+        e = np.real(np.einsum("ij,ij->j", Xi.conj(), _radial(bg.K) @ Xi))   # x^H K x (complex at speed)
         cols.append((bg.node, 0.5 * e / np.maximum(lam, 1e-12) * f / sig))
     sets = [([nd], c) for nd, c in cols]
     if len(cols) > 1:
@@ -77,7 +77,7 @@ def ring_dynamics(ring_blocks, X: np.ndarray, f: np.ndarray, sig: np.ndarray, pr
     cols = []
     for nd, ix, Mb in ring_blocks:
         Xi = X[ix, :]
-        e = np.einsum("ij,ij->j", Xi, Mb @ Xi)
+        e = np.real(np.einsum("ij,ij->j", Xi.conj(), Mb @ Xi))
         cols.append((nd, -0.5 * e * f / sig))
     sets = [([nd], c) for nd, c in cols]
     if len(cols) > 1:
