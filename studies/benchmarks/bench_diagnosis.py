@@ -11,7 +11,7 @@ Issue 10.4: every standstill case is diagnosed twice in the same process, throug
 model-copy path (``loop.updating.PARAMETRIC = False``: every fit step copies the model and
 reassembles) and through the parametric matrices (``True``, the default); the ratio of their
 CPU times is printed (target >= 2) with whether the two reports agree (verdict, effects,
-choices, parameters to 1e-6).
+choices, values within 1 % of their standard deviation).
 
 Issue 9.5 (data at a declared test speed, gyroscopic splitting): ``n_speed`` cases at
 3000 rpm are diagnosed with the former eigen-solve (``loop.sensitivity.REAL_GYRO = False``:
@@ -40,17 +40,22 @@ SPEED_RPM = 3000.0
 
 
 def _report(d):
-    """What must not change between the two paths: verdict, effects with choices, values."""
+    """What must not change between the two paths: verdict, effects with choices, values
+    (with their standard deviations)."""
     eff = [(n, c) for n, c in d.chosen.effects] if d.chosen else []
     f = d.chosen.fit if d.chosen else None
-    vals = sorted(zip(f.names, np.asarray(f.values, float).tolist())) if f else []
+    vals = sorted(zip(f.names, np.asarray(f.values, float).tolist(),
+                      np.asarray(f.std, float).tolist())) if f else []
     return d.verdict, eff, vals
 
 
 def _same(a, b) -> bool:
-    if a[:2] != b[:2] or [k for k, _ in a[2]] != [k for k, _ in b[2]]:
+    """Same verdict and effects; every value equal within 1 % of its standard deviation
+    (the fits stop at their convergence tolerance: a flat direction may end a little apart)."""
+    if a[:2] != b[:2] or [k for k, _, _ in a[2]] != [k for k, _, _ in b[2]]:
         return False
-    return all(abs(x - y) <= 1e-6 * max(abs(x), abs(y), 1e-300) for (_, x), (_, y) in zip(a[2], b[2]))
+    return all(abs(x - y) <= max(1e-2 * max(sx, sy), 1e-9 * max(abs(x), abs(y)))
+               for (_, x, sx), (_, y, sy) in zip(a[2], b[2]))
 
 
 def _timed(model, data):
