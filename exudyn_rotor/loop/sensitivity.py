@@ -13,7 +13,8 @@
   ``N_REDUCED`` standstill modes (error < 1e-6 relative on the modes the loop uses, see
   tests/test_sensitivity.py). The reduced problem is solved in real arithmetic
   (:func:`gyroscopic_eigen`: one real symmetric eigh of -Hs^2 instead of a complex Hermitian
-  one of the same size, 1.7x cheaper, equal to 1e-12; tests/test_sensitivity_fast.py), and
+  one of the same size: the whole at-speed solve 1.5x faster, frequencies equal to ~1e-14;
+  tests/test_sensitivity_fast.py), and
   the last ``SOLVE_CACHE`` solves are reused for identical matrices.
 * :func:`frequency_derivatives` gives d f / d theta for each requested mode from
   derivative matrices dM, dK (and a speed derivative). The eigen-derivative is analytic:
