@@ -4,6 +4,7 @@ Before, the real part of the shape was used, i.e. an arbitrary direction of the 
 from types import SimpleNamespace
 
 import numpy as np
+import pytest
 
 from exudyn_rotor.loop.diagnosis import localise
 from exudyn_rotor.loop.sensitivity import CachedAssembler, ModalState, solve
@@ -38,3 +39,23 @@ def test_localisation_at_speed_is_phase_invariant(default_model):
     sb = b["node_scores"]
     assert list(sa) == list(sb)
     assert np.allclose(list(sa.values()), list(sb.values()), rtol=1e-9, atol=1e-12)
+
+
+def test_localisation_ignores_parameters_that_move_no_mode(default_model, monkeypatch):
+    """A tuning parameter with a round-off sensitivity column must not project out a
+    random direction of the residual (its QR direction is arbitrary)."""
+    import exudyn_rotor.loop.updating as U
+    orig = U.Problem.jacobian
+    out = []
+    for seed in (1, 2):
+        rng = np.random.default_rng(seed)
+
+        def jac(self, *a, **k):
+            J = orig(self, *a, **k)
+            J[:, 0] = 1e-22 * rng.standard_normal(J.shape[0])   # p1 moves nothing
+            return J
+        monkeypatch.setattr(U.Problem, "jacobian", jac)
+        out.append(_case(default_model, np.ones(72)))
+    a, b = out
+    assert a["residual_share_beyond_p"] == pytest.approx(b["residual_share_beyond_p"], rel=1e-9)
+    assert a["nodes"] == b["nodes"] and a["part"] == b["part"]

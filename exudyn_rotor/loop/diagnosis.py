@@ -189,7 +189,13 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
         Jp = pb.jacobian(pb.theta_prior, base_fit.model, st, idx) / sig[:, None]
     except Exception:  # pragma: no cover - localisation must not fail the report
         pass
-    Q = np.linalg.qr(Jp)[0] if Jp.size else np.zeros((target.n, 0))
+    # an orthonormal basis of the p directions the data can see: a p that moves no fitted
+    # mode gives a round-off column whose QR direction would be arbitrary (and project out
+    # a random part of the residual), so only singular values above 1e-8 of the largest
+    Q = np.zeros((target.n, 0))
+    if Jp.size:
+        U, sv, _ = np.linalg.svd(Jp, full_matrices=False)
+        Q = U[:, sv > 1e-8 * max(sv.max(initial=0.0), 1e-300)]
 
     def proj(v):
         return v - Q @ (Q.T @ v)
