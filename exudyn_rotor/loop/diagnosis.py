@@ -176,8 +176,10 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     st = base_fit.state
     idx = base_fit.indices
     if st.at_speed:
-        X = np.real(st.shapes[:, idx])
-        X = X / np.sqrt(np.maximum(np.einsum("ij,ij->j", X, st.M @ X), 1e-300))
+        # complex whirl shapes of arbitrary phase: phase-invariant forms x^H A x / x^H M x
+        # (the real part of such a shape is an arbitrary direction of the whirl orbit)
+        X = st.shapes[:, idx]
+        X = X / np.sqrt(np.maximum(np.real(np.einsum("ij,ij->j", X.conj(), st.M @ X)), 1e-300))
     else:
         X = st.shapes[:, idx]
     lam = np.maximum(st.lam[idx], 1e-12)
@@ -191,7 +193,13 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
         Jp = pb.jacobian(pb.theta_prior, base_fit.model, st, idx) / sig[:, None]
     except Exception:  # pragma: no cover - localisation must not fail the report
         pass
-    Q = np.linalg.qr(Jp)[0] if Jp.size else np.zeros((target.n, 0))
+    # an orthonormal basis of the p directions the data can see: a p that moves no fitted
+    # mode gives a round-off column whose QR direction would be arbitrary (and project out
+    # a random part of the residual), so only singular values above 1e-8 of the largest
+    Q = np.zeros((target.n, 0))
+    if Jp.size:
+        U, sv, _ = np.linalg.svd(Jp, full_matrices=False)
+        Q = U[:, sv > 1e-8 * max(sv.max(initial=0.0), 1e-300)]
 
     def proj(v):
         return v - Q @ (Q.T @ v)
@@ -201,7 +209,8 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     rows = []
     for label, part, nodes, fam, kind, ix, sub in location_matrices(base_fit.model):
         Xi = X[ix, :]
-        e = np.einsum("ij,ij->j", Xi, sub @ Xi)
+        e = np.real(np.einsum("ij,ij->j", Xi.conj(), sub @ Xi)) if st.at_speed else \
+            np.einsum("ij,ij->j", Xi, sub @ Xi)
         dlnf = 0.5 * e / lam if kind == "K" else -0.5 * e
         c = proj(dlnf * f / sig)
         cc = float(c @ c)
