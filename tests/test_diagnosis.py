@@ -44,8 +44,9 @@ def test_noise_only_gives_no_significant_residual(default_model, seed):
     assert d.chosen is None
 
 
-@pytest.mark.parametrize("name,seed", [("bearing_stiffness", 10), ("added_mass", 2),
-                                       ("magnetic_pull", 3), ("modulus_scale", 0)])
+@pytest.mark.parametrize("name,seed", [pytest.param("bearing_stiffness", 10, marks=pytest.mark.slow),
+                                       ("added_mass", 2), ("magnetic_pull", 3),
+                                       pytest.param("modulus_scale", 0, marks=pytest.mark.slow)])
 def test_library_effect_is_found_among_confusers(default_model, name, seed):
     case = make_case(seed, name, default_model)
     assert signal_chi2(case, default_model) > ABOVE_NOISE_CHI2

@@ -175,6 +175,7 @@ def test_support_with_mass_is_localised(default_model):
     assert "behave dynamically" in loc["sentence"]
 
 
+@pytest.mark.slow
 def test_static_local_loss_is_not_called_frequency_dependent(default_model):
     # control for the test above: a 40 % softer lateral shaft element (a static change)
     from exudyn_rotor.assembly.shaft_element import shaft_element
@@ -219,6 +220,7 @@ def _flexible_rims(model, alpha=0.4, f_rim=1200.0):
     return M2, K2
 
 
+@pytest.mark.slow
 def test_flexible_end_rings_are_localised_at_the_rings(default_model):
     M, K = _flexible_rims(default_model)
     data, _ = _data(M, K, default_model, seed=6)
