@@ -558,17 +558,24 @@ def _two_start_fit(model, target, effs, start: dict, asm, use=None) -> FitResult
     the effects' own start values; the lower chi-square (a fit carried over from a model
     where one effect stood in for two stops in that effect's minimum)."""
     r = Problem(model, target, effects=effs, assembler=asm, use=use, start=start).fit(max_iter=40)
+    if use is None and _fits_noise(target, r):
+        return r
     rn = Problem(model, target, effects=effs, assembler=asm, use=use).fit(max_iter=40)
     return rn if rn.chi2 < r.chi2 else r
+
+
+N_RECHOOSE = 2       # other discrete choices (best short screening fit) fitted jointly
 
 
 def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
     """Joint refit of the earlier effects' DISCRETE choices once another effect is present:
     the first effect was placed alone, where it also had to stand in for the missing one
     (an added mass put at the node beside the true one while the shaft modulus was off).
-    Every other choice of each earlier effect (not placed by a scan of its own) is fitted
-    jointly with the others (:func:`_two_start_fit`, fits cost ~0.1 s with parametric
-    matrices) and replaces ``cur`` when chi-square is lower (same number of parameters)."""
+    Every other choice of each earlier effect (not placed by a scan of its own) is screened
+    by a short joint fit from the nominal start (a start carried over from the wrong choice
+    stays in its minimum); the best ``N_RECHOOSE`` are fitted jointly
+    (:func:`_two_start_fit`) and replace ``cur`` when chi-square is lower (same number of
+    parameters)."""
     target_c = cur.target or target
     start = {nm: v for nm, v in zip(cur.fit.names, cur.fit.values)}
     best = cur
@@ -576,11 +583,21 @@ def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
         eff = get_effect(nm)
         if hasattr(eff, "place"):
             continue
+        scored = []
         for ch in eff.choices(model):
             if ch == ch0:
                 continue
-            effs = [(get_effect(n), c) for n, c in best.effects]
+            effs = [(get_effect(n), c) for n, c in cur.effects]
             effs[i] = (eff, ch)
+            try:       # screening: a short fit from the nominal start
+                r = Problem(model, target_c, effects=effs, assembler=asm,
+                            use=use).fit(max_iter=SCREEN_ITER)
+            except (ValueError, np.linalg.LinAlgError):
+                continue
+            scored.append((r.chi2, len(scored), effs))
+        scored.sort(key=lambda q: (q[0], q[1]))
+        for _, _, effs in scored[:N_RECHOOSE]:
+            ch = effs[i][1]
             try:
                 r = _two_start_fit(model, target_c, effs, start, asm, use)
             except (ValueError, np.linalg.LinAlgError):
