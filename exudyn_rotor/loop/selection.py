@@ -545,7 +545,7 @@ def _grow(model, target, first: Candidate, names, asm, data, max_effects: int) -
             break
         nb2 = rechoose(model, target, nb, asm)
         if nb2 is not nb:
-            reasons.append(f"{_label(nb2)}: an earlier effect's discrete choice moved with "
+            reasons.append(f"{_label(nb2)}: a discrete choice moved in the joint refit with "
                            f"{added} present (BIC {nb2.bic:.1f} vs {nb.bic:.1f})")
             nb = nb2
         current = nb
@@ -568,10 +568,11 @@ N_RECHOOSE = 2       # other discrete choices (best short screening fit) fitted 
 
 
 def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
-    """Joint refit of the earlier effects' DISCRETE choices once another effect is present:
-    the first effect was placed alone, where it also had to stand in for the missing one
-    (an added mass put at the node beside the true one while the shaft modulus was off).
-    Every other choice of each earlier effect (not placed by a scan of its own) is screened
+    """Joint refit of every effect's DISCRETE choice once another effect is present: the
+    first effect was placed alone, where it also had to stand in for the missing one (an
+    added mass put at the node beside the true one while the shaft modulus was off), and
+    the added one was placed by a linearised screening from there.
+    Every other choice of each effect (not placed by a scan of its own) is screened
     by a short joint fit from the nominal start (a start carried over from the wrong choice
     stays in its minimum); the best ``N_RECHOOSE`` are fitted jointly
     (:func:`_two_start_fit`) and replace ``cur`` when chi-square is lower (same number of
@@ -579,7 +580,7 @@ def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
     target_c = cur.target or target
     start = {nm: v for nm, v in zip(cur.fit.names, cur.fit.values)}
     best = cur
-    for i, (nm, ch0) in enumerate(cur.effects[:-1]):
+    for i, (nm, ch0) in enumerate(cur.effects):
         eff = get_effect(nm)
         if hasattr(eff, "place"):
             continue
