@@ -456,7 +456,7 @@ def _select(model, target, base, cands, names, asm, loc, msgs, data=None):
     if sel.chosen is None:
         return "unexplained residual", None, [], reasons
     current = sel.chosen
-    current.path_alternatives = path_alternatives(sel)
+    current.path_alternatives = current.path_alternatives + path_alternatives(sel)
     steps = [_summary_step(target, c) for c in sel.path]
     reasons.append(f"residual after {' + '.join(n for n, _ in current.effects)}: chi2 p = "
                    f"{current.tests['p_chi2']:.2g}, max|z| p = {current.tests['p_max']:.2g} "

@@ -578,17 +578,18 @@ def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
     (:func:`_two_start_fit`) and replace ``cur`` when chi-square is lower (same number of
     parameters)."""
     target_c = cur.target or target
-    start = {nm: v for nm, v in zip(cur.fit.names, cur.fit.values)}
-    best = cur
-    for i, (nm, ch0) in enumerate(cur.effects):
+    best, near = cur, []
+    for i in range(len(cur.effects)):
+        nm, ch0 = best.effects[i]
         eff = get_effect(nm)
         if hasattr(eff, "place"):
             continue
+        start = {k: v for k, v in zip(best.fit.names, best.fit.values)}
         scored = []
         for ch in eff.choices(model):
             if ch == ch0:
                 continue
-            effs = [(get_effect(n), c) for n, c in cur.effects]
+            effs = [(get_effect(n), c) for n, c in best.effects]
             effs[i] = (eff, ch)
             try:       # screening: a short fit from the nominal start
                 r = Problem(model, target_c, effects=effs, assembler=asm,
@@ -597,18 +598,36 @@ def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
                 continue
             scored.append((r.chi2, len(scored), effs))
         scored.sort(key=lambda q: (q[0], q[1]))
+        prev = best
         for _, _, effs in scored[:N_RECHOOSE]:
             ch = effs[i][1]
             try:
                 r = _two_start_fit(model, target_c, effs, start, asm, use)
             except (ValueError, np.linalg.LinAlgError):
                 continue
+            near.append((r, i))
             if r.chi2 < best.fit.chi2 - 1e-6:
                 c = make_candidate(target_c, r, cur.fit.chi2, use=use, notes=list(cur.notes))
                 c.target = cur.target
                 c.notes.append(f"{nm}: {eff.describe_choice(ch)} instead of "
                                f"{eff.describe_choice(ch0)} once the other effects are present")
                 best = c
+        if best is not prev:
+            near.append((prev.fit, i))
+    # other choices that fit as well (within 4 in chi-square, 2 sigma): ambiguity (a mass
+    # at x or at L - x of a nearly symmetric rotor)
+    for r, i in near:
+        nm, ch = r.effects[i]
+        if r is best.fit or get_effect(nm).same_place(model, ch, best.effects[i][1]) \
+                or r.chi2 > best.fit.chi2 + 4.0:
+            continue
+        best.path_alternatives.append({
+            "effect": nm, "choice": ch, "chi2": float(r.chi2),
+            "delta_chi2_vs_chosen": float(r.chi2 - best.fit.chi2),
+            "parameters": {k: float(v) for k, v in zip(r.names, r.values)
+                           if k in {q.name for q in get_effect(nm).params(model, ch)}},
+            "note": f"{nm} at {get_effect(nm).describe_choice(ch)} with the other effects fits "
+                    f"within 2 sigma too (chi2 {r.chi2:.1f} vs {best.fit.chi2:.1f})"})
     return best
 
 
