@@ -18,6 +18,12 @@
 * :func:`accept` applies the same tests to a single effect and to an added one: BIC lower
   by more than ``DBIC_MIN``, a lower hold-out error, an identified parameter of the new
   effect.
+* :func:`forward_select` runs the forward selection from each of the ``K_FIRST`` best single
+  effects (the best one alone may have absorbed part of a second effect) and ranks the final
+  models by (fits the noise, BIC); after every added effect :func:`rechoose` refits the
+  discrete choices of all effects jointly (an added mass placed beside its true node while
+  the modulus was off). Other final models and choices that fit as well are listed
+  (ambiguity, :func:`path_alternatives`, ``Candidate.path_alternatives``).
 """
 from __future__ import annotations
 
