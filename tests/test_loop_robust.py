@@ -297,6 +297,7 @@ def test_no_degrees_of_freedom_left_still_tests_the_largest_residual():
     assert residual_tests(np.array([z, 0.0]), 2)["p_max"] == pytest.approx(1 - (1 - 2 * norm.sf(z)) ** 2)
 
 
+@pytest.mark.slow      # ~30 s CPU (four candidate effects, two forward paths)
 def test_mass_and_modulus_both_found_with_parameters(default_model):
     """Forward selection on a second two-effect case (issue 9 item 3): a 9 kg hub with
     polar radius of gyration 0.07 m at node 2 and the shaft steel's E and G 4 % lower
