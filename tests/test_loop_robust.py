@@ -297,32 +297,3 @@ def test_no_degrees_of_freedom_left_still_tests_the_largest_residual():
     assert exact["p_chi2"] > 0.99 and exact["p_max"] > 0.99
     z = 2.5
     assert residual_tests(np.array([z, 0.0]), 2)["p_max"] == pytest.approx(1 - (1 - 2 * norm.sf(z)) ** 2)
-
-
-@pytest.mark.slow      # ~30 s CPU (four candidate effects, two forward paths)
-def test_mass_and_modulus_both_found_with_parameters(default_model):
-    """Forward selection on a second two-effect case (issue 9 item 3): a 9 kg hub with
-    polar radius of gyration 0.07 m at node 2 and the shaft steel's E and G 4 % lower
-    (temperature), p away from the model's. The truth is put into the independent model;
-    both effects must be named with the hub's node and both parameters inside their 95 %
-    intervals (widened by the frequency noise's share of a per-cent)."""
-    truth = _with_p(default_model, np.asarray(default_model.p) * [1.08, 0.95, 1.04])
-    truth.disks.append(Disk(node=2, mass=9.0, polar_inertia=9.0 * 0.07 ** 2,
-                            diametral_inertia=0.5 * 9.0 * 0.07 ** 2, name="hub"))
-    truth.shaft.material.E *= 0.96
-    truth.shaft.material.G *= 0.96
-    M, _, K = im.global_matrices(truth)
-    data, _ = _data(M, K, default_model, seed=11)
-    d = diagnose(default_model, data, effects=["added_mass", "modulus_scale",
-                                               "bearing_stiffness", "shear_deformation"],
-                 progress=False)
-    rep = build_report(d)
-    assert d.verdict == "effect found", d.noise["verdict_reasons"]
-    by = {e["name"]: e for e in rep["effects"]}
-    assert set(by) == {"added_mass", "modulus_scale"}, rep["effects"]
-    assert by["added_mass"]["choice"]["node"] == 2
-    m = by["added_mass"]["parameters"]["mass"]
-    assert m["ci95"][0] - 0.5 <= 9.0 <= m["ci95"][1] + 0.5, m
-    e = by["modulus_scale"]["parameters"]["E_factor"]
-    assert e["ci95"][0] - 0.005 <= 0.96 <= e["ci95"][1] + 0.005, e
-    assert len(d.steps) == 2 and d.steps[1]["chi2"] < d.steps[0]["chi2"]

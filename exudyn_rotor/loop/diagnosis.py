@@ -63,8 +63,8 @@ from .measured import MeasuredData
 from .mesh import map_data, mesh_check, refine_model
 from .pairing import Pairing
 from .selection import (ALPHA_FIT, DBIC_MIN, Candidate, accept, add_effect, bic,  # noqa: F401
-                        fit_effect, forward_select, holdout, make_candidate, path_alternatives,
-                        repair_candidates, residual_tests)
+                        make_candidate,
+                        fit_effect, holdout, repair_candidates, residual_tests)
 from .sensitivity import CachedAssembler
 from .updating import ASSUMED_REL_STD, RIGID_HZ, FitResult, Problem, Target
 
@@ -489,17 +489,25 @@ def _form_search(model, data, target: Target, cands: list, base: FitResult, asm)
 
 
 def _select(model, target, base, cands, names, asm, loc, msgs, data=None):
-    """Forward selection (verdict, chosen, steps, reasons): selection.forward_select from the
-    best single candidates; the other final models that fit as well ride on
-    ``chosen.path_alternatives`` (ambiguity, see :func:`_alternatives`)."""
-    sel = forward_select(model, target, base, cands, names, asm, data=data,
-                         max_effects=MAX_EFFECTS)
-    reasons = sel.reasons
-    if sel.chosen is None:
+    """Forward selection (verdict, chosen, steps, reasons)."""
+    h0, _ = holdout(target, base)
+    b = cands[0]
+    ok, reasons = accept(b, base, h0, b.name)
+    if not ok:
         return "unexplained residual", None, [], reasons
-    current = sel.chosen
-    current.path_alternatives = current.path_alternatives + path_alternatives(sel)
-    steps = [_summary_step(target, c) for c in sel.path]
+    current, steps = b, [_summary_step(target, b)]
+    while not current.ok_fit() and len(current.effects) < MAX_EFFECTS:
+        adds = add_effect(model, target, current, names, asm, data=data)
+        if not adds:
+            break
+        nb = adds[0]
+        added = nb.effects[-1][0]
+        ok2, r2 = accept(nb, current.fit, current.holdout_chi2, added)
+        reasons += r2
+        if not ok2:
+            break
+        current = nb
+        steps.append(_summary_step(target, nb))
     reasons.append(f"residual after {' + '.join(n for n, _ in current.effects)}: chi2 p = "
                    f"{current.tests['p_chi2']:.2g}, max|z| p = {current.tests['p_max']:.2g} "
                    f"(need >= {ALPHA_FIT})")
@@ -527,7 +535,7 @@ def _alternatives(cands, chosen: Candidate, base: FitResult) -> list:
             out.append({"effect": chosen.name, "choice": a["choice"], "chi2": a["chi2"],
                         "delta_chi2_vs_chosen": a["chi2"] - chosen.fit.chi2,
                         "parameters": a["parameters"]})
-    return out + list(getattr(chosen, "path_alternatives", []))
+    return out
 
 
 def _diagnose(model, data, names, progress, rel_std, t0) -> Diagnosis:

@@ -18,12 +18,6 @@
 * :func:`accept` applies the same tests to a single effect and to an added one: BIC lower
   by more than ``DBIC_MIN``, a lower hold-out error, an identified parameter of the new
   effect.
-* :func:`forward_select` runs the forward selection from each of the ``K_FIRST`` best single
-  effects (the best one alone may have absorbed part of a second effect) and ranks the final
-  models by (fits the noise, BIC); after every added effect :func:`rechoose` refits the
-  discrete choices of all effects jointly (an added mass placed beside its true node while
-  the modulus was off). Other final models and choices that fit as well are listed
-  (ambiguity, :func:`path_alternatives`, ``Candidate.path_alternatives``).
 """
 from __future__ import annotations
 
@@ -112,8 +106,6 @@ class Candidate:
     #: the pairs this candidate was fitted on when re-pairing changed them (same measured
     #: modes in the same order as the diagnosis' target); None = the diagnosis' target
     target: Target | None = None
-    #: (forward selection) other final models that fit as well, report entries
-    path_alternatives: list = field(default_factory=list)
 
     @property
     def effects(self) -> list:
@@ -487,7 +479,7 @@ def add_effect(model: RotorModel, target: Target, current: Candidate, names, asm
         seen.add(nm)
         effs = [(get_effect(n), c) for n, c in current.effects] + [(get_effect(nm), ch)]
         pb = Problem(model, target, effects=effs, assembler=asm, use=use, start=start)
-        r = _two_start_fit(model, target, effs, start, asm, use)
+        r = pb.fit(max_iter=40)
         own = None
         if use is None and data is not None and not out and not _fits_noise(target, r):
             try:
@@ -502,214 +494,4 @@ def add_effect(model: RotorModel, target: Target, current: Candidate, names, asm
                        f"screening predicted chi2 {pred:.1f}")
         out.append(c)
     out.sort(key=lambda c: c.bic)
-    return out
-
-
-# ---------------------------------------------------------------------------
-# forward selection over several first effects (issue 9 items 3 and 7)
-# ---------------------------------------------------------------------------
-#: first effects (single candidates passing the tests, best BIC first) each followed by its
-#: own forward selection: the best single effect may have absorbed part of a second one
-#: (a bearing orthotropy taking a bearing stiffness plus the split pairs of broken bars)
-K_FIRST = 2
-#: a model whose residual passes the noise test at ALPHA_FIT is still offered a further
-#: effect while its chi-square p-value is below this (a marginal fit: chi2 twice its dof);
-#: the further effect must pass the same BIC / hold-out / identified tests
-ALPHA_MORE = 0.05
-
-
-@dataclass
-class Selection:
-    """Result of :func:`forward_select`: the chosen path (``path[-1]`` the final model, or
-    None), the reasons of every accept/reject, and the other final models that fit within
-    the noise and are not decisively worse by BIC (``alternatives``, ambiguity)."""
-
-    chosen: Candidate | None
-    path: list
-    reasons: list
-    finals: list = field(default_factory=list)
-    alternatives: list = field(default_factory=list)
-
-
-def _wants_more(c: Candidate) -> bool:
-    return (not c.ok_fit()) or c.tests["p_chi2"] < ALPHA_MORE
-
-
-def _grow(model, target, first: Candidate, names, asm, data, max_effects: int) -> tuple:
-    """Forward selection from ``first``: (path of candidates, reasons)."""
-    path, reasons = [first], []
-    current = first
-    while _wants_more(current) and len(current.effects) < max_effects:
-        adds = add_effect(model, target, current, names, asm, data=data)
-        ok2 = False
-        for nb in adds[:2]:      # the best by BIC, else the runner-up (hold-out may differ)
-            added = nb.effects[-1][0]
-            ok2, r2 = accept(nb, current.fit, current.holdout_chi2, added)
-            reasons += r2
-            if ok2:
-                break
-        if not ok2:
-            break
-        nb2 = rechoose(model, target, nb, asm)
-        if nb2 is not nb:
-            reasons.append(f"{_label(nb2)}: a discrete choice moved in the joint refit with "
-                           f"{added} present (BIC {nb2.bic:.1f} vs {nb.bic:.1f})")
-            nb = nb2
-        current = nb
-        path.append(nb)
-    return path, reasons
-
-
-def _two_start_fit(model, target, effs, start: dict, asm, use=None) -> FitResult:
-    """Joint fit of ``effs`` from ``start`` (the current values) and from the nominal p with
-    the effects' own start values; the lower chi-square (a fit carried over from a model
-    where one effect stood in for two stops in that effect's minimum)."""
-    r = Problem(model, target, effects=effs, assembler=asm, use=use, start=start).fit(max_iter=40)
-    if use is None and _fits_noise(target, r):
-        return r
-    rn = Problem(model, target, effects=effs, assembler=asm, use=use).fit(max_iter=40)
-    return rn if rn.chi2 < r.chi2 else r
-
-
-N_RECHOOSE = 2       # other discrete choices (best short screening fit) fitted jointly
-
-
-def rechoose(model, target, cur: Candidate, asm, use=None) -> Candidate:
-    """Joint refit of every effect's DISCRETE choice once another effect is present: the
-    first effect was placed alone, where it also had to stand in for the missing one (an
-    added mass put at the node beside the true one while the shaft modulus was off), and
-    the added one was placed by a linearised screening from there.
-    Every other choice of each effect (not placed by a scan of its own) is screened
-    by a short joint fit from the nominal start (a start carried over from the wrong choice
-    stays in its minimum); the best ``N_RECHOOSE`` are fitted jointly
-    (:func:`_two_start_fit`) and replace ``cur`` when chi-square is lower (same number of
-    parameters)."""
-    target_c = cur.target or target
-    best, near = cur, []
-    for i in range(len(cur.effects)):
-        nm, ch0 = best.effects[i]
-        eff = get_effect(nm)
-        if hasattr(eff, "place"):
-            continue
-        start = {k: v for k, v in zip(best.fit.names, best.fit.values)}
-        scored = []
-        for ch in eff.choices(model):
-            if ch == ch0:
-                continue
-            effs = [(get_effect(n), c) for n, c in best.effects]
-            effs[i] = (eff, ch)
-            try:       # screening: a short fit from the nominal start
-                r = Problem(model, target_c, effects=effs, assembler=asm,
-                            use=use).fit(max_iter=SCREEN_ITER)
-            except (ValueError, np.linalg.LinAlgError):
-                continue
-            scored.append((r.chi2, len(scored), effs))
-        scored.sort(key=lambda q: (q[0], q[1]))
-        prev = best
-        for _, _, effs in scored[:N_RECHOOSE]:
-            ch = effs[i][1]
-            try:
-                r = _two_start_fit(model, target_c, effs, start, asm, use)
-            except (ValueError, np.linalg.LinAlgError):
-                continue
-            near.append((r, i))
-            if r.chi2 < best.fit.chi2 - 1e-6:
-                c = make_candidate(target_c, r, cur.fit.chi2, use=use, notes=list(cur.notes))
-                c.target = cur.target
-                c.notes.append(f"{nm}: {eff.describe_choice(ch)} instead of "
-                               f"{eff.describe_choice(ch0)} once the other effects are present")
-                best = c
-        if best is not prev:
-            near.append((prev.fit, i))
-    # other choices that fit as well (within 4 in chi-square, 2 sigma): ambiguity (a mass
-    # at x or at L - x of a nearly symmetric rotor)
-    for r, i in near:
-        nm, ch = r.effects[i]
-        if r is best.fit or get_effect(nm).same_place(model, ch, best.effects[i][1]) \
-                or r.chi2 > best.fit.chi2 + 4.0:
-            continue
-        best.path_alternatives.append({
-            "effect": nm, "choice": ch, "chi2": float(r.chi2),
-            "delta_chi2_vs_chosen": float(r.chi2 - best.fit.chi2),
-            "parameters": {k: float(v) for k, v in zip(r.names, r.values)
-                           if k in {q.name for q in get_effect(nm).params(model, ch)}},
-            "note": f"{nm} at {get_effect(nm).describe_choice(ch)} with the other effects fits "
-                    f"within 2 sigma too (chi2 {r.chi2:.1f} vs {best.fit.chi2:.1f})"})
-    return best
-
-
-def _rank_key(c: Candidate) -> tuple:
-    return (not c.ok_fit(), c.bic)
-
-
-def _label(c: Candidate) -> str:
-    return " + ".join(f"{n} ({get_effect(n).describe_choice(ch)})" for n, ch in c.effects)
-
-
-def forward_select(model: RotorModel, target: Target, base: FitResult, cands: list, names,
-                   asm: CachedAssembler, data=None, max_effects: int = 3,
-                   k_first: int = K_FIRST) -> Selection:
-    """Forward selection of one to ``max_effects`` effects from each of the ``k_first``
-    best single candidates (by BIC) that pass :func:`accept` against the base tuning; the
-    final models are ranked by (fits the noise, BIC). Every other final model that fits the
-    noise within ``DBIC_MIN`` in BIC of the chosen one (and the chosen path's effects with
-    another explanation of one of them) is an alternative: the data cannot tell them apart."""
-    h0, _ = holdout(target, base)
-    reasons, finals = [], []
-    firsts = []
-    for c in cands:
-        if len(firsts) >= k_first:
-            break
-        ok, r = accept(c, base, h0, c.name)
-        if c is cands[0]:
-            reasons += r
-            if not ok:      # the best single effect fails: nothing is claimed (as before)
-                return Selection(None, [], reasons)
-        if ok:
-            firsts.append(c)
-    if not firsts:
-        return Selection(None, [], reasons)
-    paths = []
-    for j, c in enumerate(firsts):
-        path, r = _grow(model, target, c, names, asm, data, max_effects)
-        paths.append(path)
-        finals.append(path[-1])
-        if j == 0:
-            reasons += r
-    order = sorted(range(len(paths)), key=lambda i: _rank_key(paths[i][-1]))
-    best = paths[order[0]]
-    if order[0] != 0:
-        reasons.append(f"forward selection from {firsts[order[0]].name} ({_label(best[-1])}, "
-                       f"BIC {best[-1].bic:.1f}) beats the one from {firsts[0].name} "
-                       f"({_label(paths[0][-1])}, BIC {paths[0][-1].bic:.1f})")
-    chosen = best[-1]
-    alts = []
-    seen = {tuple(sorted(n for n, _ in chosen.effects))}
-    for i in order[1:]:
-        f = paths[i][-1]
-        key = tuple(sorted(n for n, _ in f.effects))
-        if key in seen or not f.ok_fit() or f.bic - chosen.bic > DBIC_MIN:
-            continue
-        seen.add(key)
-        alts.append(f)
-    return Selection(chosen, best, reasons, finals, alts)
-
-
-def path_alternatives(sel: Selection) -> list:
-    """Report entries of :attr:`Selection.alternatives` (``effect``/``choice`` name the
-    effect in which the alternative differs from the chosen model, ``effects`` all)."""
-    out = []
-    chosen = sel.chosen
-    have = {n for n, _ in chosen.effects} if chosen is not None else set()
-    for a in sel.alternatives:
-        diff = [(n, ch) for n, ch in a.effects if n not in have] or list(a.effects)
-        out.append({"effect": diff[0][0], "choice": diff[0][1],
-                    "effects": [{"name": n, "choice": ch,
-                                 "parameters": {k: v["value"] for k, v in
-                                                a.effect_parameters(n).items()}}
-                                for n, ch in a.effects],
-                    "bic": a.bic, "delta_bic_vs_chosen": a.bic - chosen.bic,
-                    "parameters": {k: v["value"] for k, v in a.effect_parameters(diff[0][0]).items()},
-                    "note": f"{_label(a)} fits within the noise too (BIC {a.bic:.1f} vs "
-                            f"{chosen.bic:.1f})"})
     return out

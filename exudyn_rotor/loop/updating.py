@@ -277,8 +277,6 @@ class Problem:
         for e, c in self.effects:
             sv.update(e.start_values(base_model, c))
         sv = {**sv, **(start or {})}
-        for e, c in self.effects:
-            sv.update(e.feasible_start(base_model, c, sv))
         for i, p in enumerate(self.params):
             if p.name in sv:
                 t0[i] = p.to_theta(sv[p.name])

@@ -38,18 +38,6 @@ class AddedMass(Effect):
     def start_values(self, model, choice):
         return {"mass": 0.5, "gyration_radius": 0.05}
 
-    def feasible_start(self, model, choice, values):
-        # the polar inertia is m r^2: at r = 0 (or m = 0) its derivative by r vanishes, so a
-        # fit started there (a mass that went to r = 0 at the wrong node, carried over to
-        # the joint fit of two effects) never moves r; start from the default values instead
-        sv = self.start_values(model, choice)
-        out = {}
-        if values.get("gyration_radius", sv["gyration_radius"]) < 0.2 * sv["gyration_radius"]:
-            out["gyration_radius"] = sv["gyration_radius"]
-        if values.get("mass", sv["mass"]) < sv["mass"]:
-            out["mass"] = sv["mass"]
-        return out
-
     def describe_choice(self, choice):
         return f"node {choice.get('node')}"
 

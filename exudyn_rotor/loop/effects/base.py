@@ -96,12 +96,6 @@ class Effect:
         """Starting values of the fit (name -> value); default: the nominal values."""
         return {p.name: p.nominal for p in self.params(model, choice)}
 
-    def feasible_start(self, model: RotorModel, choice: dict, values: dict) -> dict:
-        """Start values of this effect's parameters taken over from another fit (name ->
-        value), moved off points where the fit cannot leave them (a zero derivative);
-        default: unchanged."""
-        return {}
-
     def applicable(self, model: RotorModel) -> bool:
         """False when the model lacks the parts this effect acts on."""
         return True
