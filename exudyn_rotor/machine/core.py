@@ -41,7 +41,7 @@ from ..model.errors import InputError
 from ..model.schema import RotorModel, dof_index
 from .induction import InductionMachine
 from .load import Load
-from .supply import DirectOnLine, TorqueSupply
+from .supply import TorqueSupply
 
 ENGINES = ("numpy", "exudyn", "exudyn-linear")
 BETA, GAMMA = 0.25, 0.5
@@ -281,14 +281,7 @@ class Stepper:
         sup = drive.supply
         if not self._electrical or getattr(sup, "interruption", None) is not None:
             return self.advance
-        machine, qd = drive.machine, sup.qd_closed
-        if type(sup) is DirectOnLine:   # its qd_closed with the constants taken out
-            c_w, c_ph, c_v = 2 * np.pi * sup.f_hz, float(np.radians(sup.switch_angle_deg)), sup.V_peak
-            cos, sin = math.cos, math.sin
-
-            def qd(t: float) -> tuple[float, float]:
-                th = c_w * t + c_ph
-                return c_v * cos(th), -c_v * sin(th)
+        machine, qd = drive.machine, sup.qd_closed_function()
         load_torque = st.load.torque_function() if st.load is not None else None
         step, h_step = None, 0.0        # the machine's trapezoidal stepper and its h
         t_prev = v_prev = Te_prev = None  # the last step's end: time, voltages, T_e

@@ -27,16 +27,11 @@ class Load:
 
     def torque(self, omega: float) -> float:
         """Load torque [N m] opposing the rotation at the load speed omega [rad/s]."""
-        n = KINDS[self.kind]
-        if n == 0:
-            return self.torque_at_ref if omega > 0 else 0.0
-        if n == 1:
-            return self.torque_at_ref * omega / self.ref_speed
-        return self.torque_at_ref * omega * abs(omega) / self.ref_speed ** 2
+        return self.torque_function()(omega)
 
     def torque_function(self):
         """:meth:`torque` as a plain function of omega with the kind resolved (the start
-        engines' hot path; the same arithmetic)."""
+        engines' hot path builds it once)."""
         n, T, ref = KINDS[self.kind], self.torque_at_ref, self.ref_speed
         if n == 0:
             return lambda omega: T if omega > 0 else 0.0

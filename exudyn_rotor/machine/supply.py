@@ -68,6 +68,20 @@ class DirectOnLine:
         V = self.amplitude(t)
         return V * math.cos(th), -V * math.sin(th)
 
+    def qd_closed_function(self):
+        """:meth:`qd_closed` as a plain function of t (the start engines' hot path builds it
+        once): for this constant supply with its constants taken out, the same arithmetic;
+        a supply whose frequency or amplitude varies gives its own :meth:`qd_closed`."""
+        if type(self) is not DirectOnLine:
+            return self.qd_closed
+        c_w, c_ph, c_v = 2 * np.pi * self.f_hz, float(np.radians(self.switch_angle_deg)), self.V_peak
+        cos, sin = math.cos, math.sin
+
+        def qd(t: float) -> tuple[float, float]:
+            th = c_w * t + c_ph
+            return c_v * cos(th), -c_v * sin(th)
+        return qd
+
 
 @dataclass(frozen=True)
 class VfRamp(DirectOnLine):
