@@ -209,8 +209,7 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     rows = []
     for label, part, nodes, fam, kind, ix, sub in location_matrices(base_fit.model):
         Xi = X[ix, :]
-        e = np.real(np.einsum("ij,ij->j", Xi.conj(), sub @ Xi)) if st.at_speed else \
-            np.einsum("ij,ij->j", Xi, sub @ Xi)
+        e = np.real(np.einsum("ij,ij->j", Xi.conj(), sub @ Xi))      # x^H A x (complex at speed)
         dlnf = 0.5 * e / lam if kind == "K" else -0.5 * e
         c = proj(dlnf * f / sig)
         cc = float(c @ c)
