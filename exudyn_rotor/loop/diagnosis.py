@@ -60,7 +60,7 @@ from .basefit import (BaseFit, data_sigma, effect_search, final_pairing,  # noqa
 from .effects import EFFECTS, get_effect
 from .locate import ring_dynamics, summarise, support_dynamics
 from .measured import MeasuredData
-from .mesh import map_data, mesh_check, refine_model
+from .mesh import Numbering, map_data, mesh_check, refine_model
 from .pairing import Pairing
 from .selection import (ALPHA_FIT, DBIC_MIN, Candidate, accept, add_effect, bic,  # noqa: F401
                         make_candidate,
@@ -95,15 +95,17 @@ def _family_mask(n_dof_block: int, fam: str) -> np.ndarray:
     return m
 
 
-def location_matrices(model: RotorModel):
-    """(label, part, nodes, family, kind, 'K' or 'M', index array, sub-matrix) per location."""
+def location_matrices(model: RotorModel, names: Numbering | None = None):
+    """(label, part, nodes, family, kind, 'K' or 'M', index array, sub-matrix) per location;
+    labels and nodes in the numbering ``names`` (default: the model's own)."""
+    nn = names or Numbering()
     out = []
     for c in shaft_contributions(model):
         n1, n2 = c.nodes
         for fam in ("lateral", "torsion", "axial"):
             mk = _family_mask(12, fam)
-            out.append((f"{c.label} (nodes {n1}-{n2}) {fam} stiffness", "shaft",
-                        [n1, n2], fam, "K", c.dofs, np.where(np.outer(mk, mk), c.K, 0.0)))
+            out.append((f"{nn.element_text(n1, n1, n2)} {fam} stiffness", "shaft",
+                        nn.nodes([n1, n2]), fam, "K", c.dofs, np.where(np.outer(mk, mk), c.K, 0.0)))
     sysm = assemble(model)
     n_nodes = model.n_nodes
     Mtot = sysm.M
@@ -114,14 +116,15 @@ def location_matrices(model: RotorModel):
             sub = np.where(np.outer(mk, mk), Mtot[np.ix_(b, b)], 0.0)
             if np.any(sub):
                 part = "rings" if nd > model.n_shaft_nodes else "shaft/bodies"
-                out.append((f"node {nd} {fam} mass/inertia", part, [nd], fam, "M", b, sub))
+                out.append((f"{nn.node_text(nd)} {fam} mass/inertia", part, nn.nodes([nd]), fam,
+                            "M", b, sub))
     for bg in model.bearings:
         b = np.arange(6 * (bg.node - 1), 6 * bg.node)
         for d, lab in ((1, "v"), (2, "w")):
             sub = np.zeros((6, 6)); sub[d, :] = bg.K[d, :]; sub[:, d] = bg.K[:, d]
             if np.any(sub):
-                out.append((f"bearing '{bg.name}' (node {bg.node}) k_{lab}", "bearings",
-                            [bg.node], "lateral", "K", b, sub))
+                out.append((f"bearing '{bg.name}' ({nn.node_text(bg.node)}) k_{lab}", "bearings",
+                            nn.nodes([bg.node]), "lateral", "K", b, sub))
     a = model.armature
     if a is not None:
         kts = a.pair_torsion_stiffness(model.p[0], model.p[1])
@@ -132,8 +135,8 @@ def location_matrices(model: RotorModel):
                             ("axial", (a.k_ax, 0.0, 0.0))):
                 sub = armature_coupling(*kk)
                 if np.any(sub):
-                    out.append((f"armature coupling {n1}-{n2} {fam}", "armature_coupling",
-                                [n1, n2], fam, "K", idx, sub))
+                    out.append((f"armature coupling {nn.user_node(n1)}-{nn.user_node(n2)} {fam}",
+                                "armature_coupling", nn.nodes([n1, n2]), fam, "K", idx, sub))
     if model.end_bars is not None:
         Kb = sysm.parts["bars"].K
         for s in model.end_bars.sides:
@@ -142,8 +145,9 @@ def location_matrices(model: RotorModel):
             sub = Kb[np.ix_(idx, idx)]
             for fam in ("lateral", "torsion", "axial"):
                 mk = _family_mask(12, fam)
-                out.append((f"end bars {s.side} ({s.packet_node}-{s.ring_node}) {fam}", "bars",
-                            [s.packet_node, s.ring_node], fam, "K", idx,
+                out.append((f"end bars {s.side} ({nn.user_node(s.packet_node)}-"
+                             f"{nn.user_node(s.ring_node)}) {fam}", "bars",
+                             nn.nodes([s.packet_node, s.ring_node]), fam, "K", idx,
                             np.where(np.outer(mk, mk), sub, 0.0)))
     return out
 
@@ -162,7 +166,7 @@ def ring_mass_blocks(model: RotorModel) -> list:
 
 
 def localise(base_fit: FitResult, target: Target, top: int = 6,
-             n_unpaired_measured: int = 0) -> dict:
+             n_unpaired_measured: int = 0, names: Numbering | None = None) -> dict:
     """Where the residual's sensitivity points: locations, DOF families, parts, nodes.
 
     For each location l (a stiffness or mass sub-matrix) the column
@@ -171,8 +175,10 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     base-parameter Jacobian. score = (c.r)^2 / (|c|^2 |r|^2): the share of the residual a
     single relative change of that location explains; ``change`` = c.r / |c|^2 is that
     relative change (e.g. -0.3 = 30 % softer / lighter). Locations that would need a change
-    below -100 % (a negative stiffness or mass) are dropped.
+    below -100 % (a negative stiffness or mass) are dropped. Every node and label is in the
+    numbering ``names`` (the user's, when the diagnosis runs on a refined mesh).
     """
+    nn = names or Numbering()
     st = base_fit.state
     idx = base_fit.indices
     if st.at_speed:
@@ -207,7 +213,7 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
     rp = proj(r)
     rr = float(rp @ rp)
     rows = []
-    for label, part, nodes, fam, kind, ix, sub in location_matrices(base_fit.model):
+    for label, part, nodes, fam, kind, ix, sub in location_matrices(base_fit.model, nn):
         Xi = X[ix, :]
         e = np.real(np.einsum("ij,ij->j", Xi.conj(), sub @ Xi))      # x^H A x (complex at speed)
         dlnf = 0.5 * e / lam if kind == "K" else -0.5 * e
@@ -234,6 +240,8 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
 
     sup = support_dynamics(base_fit.model.bearings, X, lam, f, sig, proj, rp)
     rings = ring_dynamics(ring_mass_blocks(base_fit.model), X, f, sig, proj, rp)
+    for ev in sup + rings:
+        ev["nodes"] = nn.nodes(ev["nodes"])
     head = summarise(rows, sup, rr, target.n, n_unpaired_measured, rings=rings)
     return {"method": "correlation of the p-projected weighted residual with d ln f / d ln(s) "
                       "of each location's stiffness or mass; per support also a stiffness "
@@ -284,6 +292,8 @@ class Diagnosis:
     detectability: dict = field(default_factory=dict)
     search_skipped: str | None = None
     mesh: dict = field(default_factory=dict)     # discretization check (issue 9.6)
+    #: the user's node numbering of the model diagnosed (maps a refined mesh's nodes back)
+    user_nodes: Numbering = field(default_factory=Numbering)
 
 
 def _pair_rounds(model: RotorModel, data: MeasuredData, speed: float, asm: CachedAssembler,
@@ -554,6 +564,9 @@ def _diagnose(model, data, names, progress, rel_std, t0) -> Diagnosis:
                                 "measured modes of this rotor (frequencies within about 15 % of model modes, "
                                 "matching characters or shapes)")
     mesh, model, data, bf = _mesh_step(model, data, speed, asm, rel_std, bf, msgs)
+    numbering = (Numbering.of_refined(model, mesh["node_map"])
+                 if mesh.get("diagnosed_on") == "refined model" else Numbering())
+    n_msgs = len(msgs)       # messages from here on speak the diagnosed model's numbering
     target, pairing, base = bf.target, bf.pairing, bf.fit
     msgs += bf.messages
     if bf.gated:
@@ -615,7 +628,8 @@ def _diagnose(model, data, names, progress, rel_std, t0) -> Diagnosis:
     cands = repair_candidates(model, target, cands, base, asm, data)
     cands = _form_search(model, data, target, cands, base, asm)
     h0, pred0 = holdout(target, base)
-    loc = localise(base, target, n_unpaired_measured=len(bf.pairing.unpaired_measured))
+    loc = localise(base, target, n_unpaired_measured=len(bf.pairing.unpaired_measured),
+                   names=numbering)
     chosen, verdict, reasons, steps, alts = None, "no significant residual", [], [], []
     if significant and skipped is None:
         verdict = "unexplained residual"
@@ -652,12 +666,13 @@ def _diagnose(model, data, names, progress, rel_std, t0) -> Diagnosis:
                                 data_sigma(data, rel_std, dict(zip(target.labels, target.sigma))))
     except Exception as e:  # pragma: no cover - keep the fitting pairing then
         msgs.append(f"final re-pairing failed ({e}); pairs are those of the base tuning")
+    msgs[n_msgs:] = [numbering.text(m) for m in msgs[n_msgs:]]
     return Diagnosis(verdict=verdict, chosen=chosen, candidates=cands, base_fit=base,
                      base_tests=base_tests, target=target, pairing=pairing, nominal_f=nom_f,
                      nominal_idx=nom_idx, holdout=hold, localisation=loc, noise=noise,
                      messages=msgs, timing_s=time.perf_counter() - t0, model=model, data=data,
                      steps=steps, alternatives=alts, base=bf, detectability=det,
-                     search_skipped=skipped, mesh=mesh)
+                     search_skipped=skipped, mesh=mesh, user_nodes=numbering)
 
 
 def estimate_noise(d: Diagnosis) -> dict:

@@ -128,3 +128,78 @@ def mesh_check(model: RotorModel, base_fit, target, speed_rpm: float) -> dict:
             "max_change_z": float(np.nanmax(np.abs(dz))) if len(dz) else 0.0,
             "worst_mode": per[worst] if per else None, "per_mode": per,
             "refined_elements": fine.shaft.n_elements, "node_map": {int(k): int(v) for k, v in nmap.items()}}
+
+
+class Numbering:
+    """The user's (paper's) node numbering of what the diagnosis reports.
+
+    On the model as given (``nmap`` None) every node is reported as it is. On the refined
+    model (``nmap``: user node -> refined node, :func:`refine_model`; ``x``: the refined
+    shaft's node positions [m]) a refined node that is a user node is reported by its user
+    number, a node the refinement added (between user nodes k and k + 1) as "between nodes
+    k and k + 1" with its axial position, and a refined shaft element as the half of the
+    user's element it is.
+    """
+
+    def __init__(self, nmap: dict | None = None, x=None):
+        self.inv = {int(v): int(k) for k, v in (nmap or {}).items()}
+        self.x = None if x is None else np.asarray(x, float)
+        self.refined = nmap is not None
+
+    @classmethod
+    def of_refined(cls, fine: RotorModel, nmap: dict) -> "Numbering":
+        return cls(nmap, fine.shaft.node_x)
+
+    def user_node(self, k: int) -> int | None:
+        """The user's node number of node ``k``, None for a node the refinement added."""
+        k = int(k)
+        return k if not self.refined else self.inv.get(k)
+
+    def between(self, k: int) -> tuple[int, int]:
+        """The user's nodes either side of an added node ``k`` (refined node 2j: j, j + 1)."""
+        return int(k) // 2, int(k) // 2 + 1
+
+    def nodes(self, ks) -> list[int]:
+        """User node numbers of nodes ``ks`` (an added node stands for its two neighbours)."""
+        out = []
+        for k in ks:
+            u = self.user_node(k)
+            for v in ([u] if u is not None else self.between(k)):
+                if v not in out:
+                    out.append(v)
+        return out
+
+    def node_text(self, k: int) -> str:
+        u = self.user_node(k)
+        if u is not None:
+            return f"node {u}"
+        a, b = self.between(k)
+        return f"between nodes {a} and {b} (x = {self.x[int(k) - 1]:.3f} m)"
+
+    def element_text(self, e: int, n1: int, n2: int) -> str:
+        """Shaft element ``e`` (1-based) between nodes ``n1`` and ``n2``."""
+        if not self.refined:
+            return f"shaft element {e} (nodes {n1}-{n2})"
+        E = (int(e) + 1) // 2
+        half = "first" if int(e) % 2 else "second"
+        return (f"shaft element {E} (nodes {E}-{E + 1}), its {half} half (x = "
+                f"{self.x[int(n1) - 1]:.3f}-{self.x[int(n2) - 1]:.3f} m)")
+
+    def choice(self, ch: dict | None) -> dict | None:
+        """An effect's choice with its ``node`` in the user's numbering (an added node:
+        ``between_nodes`` and ``x_m`` instead)."""
+        if not self.refined or not ch or "node" not in ch:
+            return ch
+        k = int(ch["node"])
+        u = self.user_node(k)
+        if u is not None:
+            return {**ch, "node": u}
+        rest = {a: v for a, v in ch.items() if a != "node"}
+        return {**rest, "between_nodes": list(self.between(k)), "x_m": float(self.x[k - 1])}
+
+    def text(self, s: str) -> str:
+        """A message written in the refined numbering ("node 13") in the user's."""
+        if not self.refined or not isinstance(s, str):
+            return s
+        import re
+        return re.sub(r"\bnode (\d+)\b", lambda m: self.node_text(int(m.group(1))), s)

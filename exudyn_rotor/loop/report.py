@@ -46,6 +46,7 @@ def _clean(x):
 def build_report(d: Diagnosis) -> dict:
     """The report dictionary of a :class:`~exudyn_rotor.loop.diagnosis.Diagnosis`."""
     t = d.target
+    un = d.user_nodes      # every node leaves in the user's numbering (a refined mesh's mapped back)
     after_fit = d.chosen.fit if d.chosen is not None else d.base_fit
     labels_used = set(t.labels)
     mac_of = {lb: q for lb, q in zip(t.labels, t.mac)} if t.mac else {}
@@ -55,7 +56,7 @@ def build_report(d: Diagnosis) -> dict:
         cands.append({"rank": rank, "name": c.name, "explained_fraction": c.explained_fraction,
                       "bic": c.bic, "delta_bic_vs_base": bic0 - c.bic,
                       "parameters": c.effect_parameters(), "base_parameters": c.base_parameters(),
-                      "choice": c.choice, "chi2": c.fit.chi2, "p_value": c.tests["p_chi2"],
+                      "choice": un.choice(c.choice), "chi2": c.fit.chi2, "p_value": c.tests["p_chi2"],
                       "holdout_chi2": c.holdout_chi2, "n_modes": c.fit.n, "n_parameters": c.fit.k})
     pairs = []
     for p in d.pairing.pairs:
@@ -67,13 +68,9 @@ def build_report(d: Diagnosis) -> dict:
         from .effects import get_effect
         for i, (nm, ch) in enumerate(d.chosen.effects):
             st = d.steps[i] if i < len(d.steps) else {}
-            extra = {}
-            if d.mesh.get("diagnosed_on") == "refined model" and "node" in ch:
-                k = int(ch["node"])
-                extra["choice_in_given_model"] = {**ch, "node": (k + 1) // 2 if k % 2 else
-                                                  f"between {k // 2} and {k // 2 + 1}"}
-            effects.append({"name": nm, "choice": ch, **extra,
-                            "description": get_effect(nm).describe_choice(ch),
+            extra = {"choice_in_refined_model": ch} if un.refined and "node" in ch else {}
+            effects.append({"name": nm, "choice": un.choice(ch), **extra,
+                            "description": un.text(get_effect(nm).describe_choice(ch)),
                             "parameters": d.chosen.effect_parameters(nm),
                             "rms_rel_after": st.get("rms_rel"), "chi2_after": st.get("chi2"),
                             "bic_after": st.get("bic")})
@@ -92,16 +89,17 @@ def build_report(d: Diagnosis) -> dict:
         "pairs": pairs,
         "diagnostics": {
             "model": d.model.name, "measured": str(d.data.source),
-            "after_model": (" + ".join(f"{n} ({c})" for n, c in d.chosen.effects)
+            "after_model": (" + ".join(f"{n} ({un.choice(c)})" for n, c in d.chosen.effects)
                             + " + base tuning p" if d.chosen else "base tuning p only"),
-            "chosen_choice": d.chosen.choice if d.chosen else None,
+            "chosen_choice": un.choice(d.chosen.choice) if d.chosen else None,
             "noise": d.noise, "base_tuning": d.base_fit.parameters_dict(),
             "base_chi2": d.base_fit.chi2, "bic_base": bic0, "n_modes_fitted": t.n,
             "unpaired_measured": list(d.pairing.unpaired_measured),
             "paired_not_fitted": [p.measured_label for p in d.pairing.pairs
                                   if p.measured_label not in labels_used],
             "localisation": d.localisation, "messages": d.messages, "time_s": d.timing_s,
-            "steps": d.steps, "alternatives": d.alternatives,
+            "steps": d.steps, "alternatives": [{**a, "choice": un.choice(a["choice"])}
+                                               for a in d.alternatives],
             "detectability": d.detectability, "search_skipped": d.search_skipped,
             "mesh": d.mesh,
             "mac_of_fitted_modes": mac_of,
