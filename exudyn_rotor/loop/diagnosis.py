@@ -161,6 +161,11 @@ def ring_mass_blocks(model: RotorModel) -> list:
     return out
 
 
+def _tie_key(k):
+    """Ties of equal scores in a stable order: node numbers numerically, names by name."""
+    return (0, int(k), "") if isinstance(k, (int, np.integer)) else (1, 0, str(k))
+
+
 def localise(base_fit: FitResult, target: Target, top: int = 6,
              n_unpaired_measured: int = 0) -> dict:
     """Where the residual's sensitivity points: locations, DOF families, parts, nodes.
@@ -221,7 +226,10 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
         rows.append({"location": label, "part": part, "nodes": nodes, "family": fam,
                      "kind": "stiffness" if kind == "K" else "mass",
                      "score": cr * cr / (cc * rr), "change": cr / cc})
-    rows.sort(key=lambda d: -d["score"])
+    # order by score to 1e-9 (scores equal to round-off, e.g. of locations that see the
+    # residual alike, must not be ordered by the last bits: the report would depend on the
+    # eigen-solver's phase or the machine's BLAS), ties by their first appearance
+    rows.sort(key=lambda d: -round(d["score"], 9))
 
     def agg(key):
         best = {}
@@ -230,7 +238,7 @@ def localise(base_fit: FitResult, target: Target, top: int = 6,
             for k in (ks if isinstance(ks, list) else [ks]):
                 if k not in best or d["score"] > best[k]:
                     best[k] = d["score"]
-        return dict(sorted(best.items(), key=lambda kv: -kv[1]))
+        return dict(sorted(best.items(), key=lambda kv: (-round(kv[1], 9), _tie_key(kv[0]))))
 
     sup = support_dynamics(base_fit.model.bearings, X, lam, f, sig, proj, rp)
     rings = ring_dynamics(ring_mass_blocks(base_fit.model), X, f, sig, proj, rp)
