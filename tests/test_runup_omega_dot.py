@@ -381,3 +381,54 @@ def test_axis_torque_correction_is_exudyns_connector_moment(marker0_on_b):
     assert np.max(np.abs(f[tilt_rows] - ref[tilt_rows])) > 0.2          # old: about the other axis
     # measured 6.2e-5 N m (second order: tau tilt^2 ~ 4e-4 N m) against corrections of 0.1-0.25
     assert np.max(np.abs(f_corr[tilt_rows] - ref[tilt_rows])) < 5e-4, (f_corr, ref)
+
+
+def test_per_bar_axis_torque_correction_is_exudyns_bar_connector():
+    """The per-bar form (one RigidBodySpringDamper per end bar, marker 0 on the packet,
+    marker 1 on the ring) carries a twist as the bars' tangential forces and axial moments,
+    which Exudyn turns with the packet's frame. Exudyn's own generalized forces of the
+    bundled rotor, their twist x tilt part (f(twist + tilt) - f(twist) - f(tilt) + f(0)):
+    on the rings' tilt rows the per-bar form differed from the summed ring connector by
+    16 .. 57 N m (the old engines, no per-bar correction); with tau_B times
+    bar_axis_torque_correction (and the ring form with axis_torque_correction) both give
+    the torque about each ring's own axis: measured 0.11 .. 0.47 N m apart (the bars'
+    second-order geometric terms; the corrections are 32 .. 113 N m). The packet bodies' rows keep
+    the per-bar form's bending-spring geometry (not a frame effect: no correction)."""
+    import exudyn as exu
+    from exudyn_rotor.exudyn_build.build import build_exudyn, finalize_mapping
+    from exudyn_rotor.exudyn_build.items import ring_stiffness
+    from exudyn_rotor.runup.exudyn_full import axis_torque_correction, bar_axis_torque_correction
+    model = load_model(ROOT / "models" / "squirrel_cage_rotor.toml")
+    n = model.n_dof
+    rng = np.random.default_rng(1)
+    tilt, tw = np.zeros(n), np.zeros(n)
+    for nd in range(1, model.n_nodes + 1):
+        tilt[6 * (nd - 1) + 4:6 * (nd - 1) + 6] = rng.uniform(-2e-3, 2e-3, 2)
+    sides = model.end_bars.sides
+    for s, x in zip(sides, (1e-3, -0.7e-3)):
+        tw[6 * (s.ring_node - 1) + 3] = x
+
+    def mixed(bars):
+        ex = build_exudyn(model, speed_rpm=0.0, bars=bars)
+        finalize_mapping(ex)
+        sim = exu.MainSolverStatic()
+        sim.InitializeSolver(ex.mbs, exu.SimulationSettings())
+        out = np.zeros(n)
+        for q, sgn in ((tw + tilt, 1.0), (tw, -1.0), (tilt, -1.0), (0.0 * tw, 1.0)):
+            ex.mbs.systemData.SetODE2Coordinates(list(ex.to_exudyn(q)),
+                                                 configuration=exu.ConfigurationType.Current)
+            sim.ComputeODE2RHS(ex.mbs)
+            out += sgn * ex.to_paper(np.asarray(sim.GetSystemResidual()))
+        return out
+
+    fp, fr = mixed("per-bar"), mixed("ring")
+    cp, cr = fp.copy(), fr.copy()
+    for s in sides:
+        K6, a, b, _ = ring_stiffness(model, s.side)
+        tau_b = -(K6[3] @ (tw[6 * (b - 1):6 * b] - tw[6 * (a - 1):6 * a]))
+        cp -= tau_b * bar_axis_torque_correction(model, s.side, n) @ tilt
+        cr -= tau_b * axis_torque_correction(a, b, n) @ tilt
+    rows = [6 * (s.ring_node - 1) + k for s in sides for k in (4, 5)]
+    assert np.min(np.abs(fp[rows] - fr[rows])) > 10.0, (fp[rows], fr[rows])
+    assert np.max(np.abs(cp[rows] - cr[rows])) < 1.0, (cp[rows], cr[rows])
+    assert np.max(np.abs(cr[rows] - fr[rows])) > 30.0          # the corrections are not small

@@ -199,15 +199,16 @@ def set_initial_displacement(em: ExudynMachine, q0) -> None:
 
 
 def run_exudyn(model, drive: Drive, spec: StartSpec, load=None, progress: bool = True, system=None,
-               newton_tol: float = 1e-8, sparse: bool = True, q0=None) -> StartResult:
-    """Start the full multibody rotor (124 bar connectors, rigid bodies, bearings);
+               newton_tol: float = 1e-8, sparse: bool = True, q0=None, bars: str = "per-bar") -> StartResult:
+    """Start the full multibody rotor (rigid bodies, bearings, the end bars as 124 bar
+    connectors, or with ``bars="ring"`` one summed 6x6 connector per ring);
     ``q0``: an initial displacement (paper coordinates, default none)."""
     import exudyn as exu
 
     from ..exudyn_build.build import build_exudyn, finalize_mapping
     h = spec.dt
     N = spec.n_steps(model.source)
-    ex = build_exudyn(model, speed_rpm=0.0, system=system, assemble_mbs=False)
+    ex = build_exudyn(model, speed_rpm=0.0, system=system, assemble_mbs=False, bars=bars)
     em = add_machine(ex, drive, load)
     ex.mbs.Assemble()
     finalize_mapping(ex)

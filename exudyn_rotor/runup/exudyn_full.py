@@ -50,8 +50,14 @@ with the drive on the armature (torque through shaft, couplings and bars), to 1.
 7e-5 at dt 5e-5 and 5.8e-6 .. 2.7e-5 at 2.5e-5 (the per-step lag of s_b and the
 connector torques under the start's torsional vibration; before the connector correction
 1.0e-4 .. 2.4e-4 at every dt, 1.6e-4 .. 3.8e-4 with the couplings' markers swapped).
-Per-bar connectors (``bars="per-bar"``) keep their own geometry (measured: the same
-agreement as the ring form, 6e-6 .. 2.7e-5 at 2.5e-5).
+Per-bar connectors (``bars="per-bar"``) turn each bar's tangential force and axial
+moment with the packet's frame in the same way: :func:`bar_axis_torque_correction` (one
+scalar per cage side, the side's summed torque) makes them act about the ring's own axis
+too (Exudyn's generalized forces, twist x tilt part, bundled rotor: per-bar vs ring on the
+rings' tilt rows 16 .. 57 N m apart before, 0.11 .. 0.47 N m with both corrections,
+tests/test_runup_omega_dot.py). What stays is the per-bar form's own geometry (its bars'
+bending springs under twist x tilt, on the packet bodies; the run-up: the same agreement
+as the ring form, 6e-6 .. 2.7e-5 at 2.5e-5).
 
 With the default drive on one node the torsional vibration makes the rigid bodies'
 gyroscopics follow their true spin Omega + phi', a torsion-lateral coupling the linear engines lack: 3.6e-3 on Friswell (x0.23 with a 10x
@@ -116,6 +122,69 @@ def axis_torque_correction(node_a: int, node_b: int, n_dof: int) -> np.ndarray:
     return K
 
 
+def bar_axis_torque_correction(model, side: str, n_dof: int) -> np.ndarray:
+    """Paper-order stiffness per unit axial torque tau_B [N m] on the ring body of the
+    per-bar connectors of one cage ``side`` (``bars="per-bar"``: marker 0 on the packet
+    body a, marker 1 on the ring body b): the per-bar form of :func:`axis_torque_correction`.
+    A bar carries its share of the torsion as its axial moment M_i (k_xixi) and as its
+    tangential force F_i (k_zeta) at the coupling point P_i (radius r_i, angle beta_i);
+    Exudyn turns both with marker 0's frame, so beyond its own-axis loads body b gets,
+    with dtheta = (theta_a - theta_b, psi_a - psi_b) (first order):
+
+    * from M_i: the moment M_i dtheta x e_x, as a connector on the axis;
+    * from F_i: the force F_i dtheta x zeta_i = F_i (eta_i . dtheta) e_x at P_i, a moment
+      -F_i r_i zeta_i (eta_i . dtheta) about b's node (for equal bars half the moment of
+      the axial-moment form: the mean of zeta (eta . dtheta) over the ring is e_x x dtheta / 2).
+
+    Under a twist the shares are k_zeta,i r_i^2 and k_xixi,i of the side's torsional
+    stiffness sum (k_zeta r^2 + k_xixi) (the phi-phi entry of the summed ring stiffness);
+    broken or damaged bars (scaled k) carry their own shares. Adding tau_B times this
+    matrix to the stiffness makes the bars' torque act about body b's own axis, as the
+    ring form's summed connector has it with :func:`axis_torque_correction`."""
+    from ..assembly.end_bars import bars as end_bars
+    sel = [b for b in end_bars(model) if b.side == side]
+    K = np.zeros((n_dof, n_dof))
+    if not sel:
+        return K
+    a_nd, b_nd = sel[0].packet_node, sel[0].ring_node
+    tha, psa = 6 * (a_nd - 1) + 4, 6 * (a_nd - 1) + 5
+    ub, thb, psb = 6 * (b_nd - 1), 6 * (b_nd - 1) + 4, 6 * (b_nd - 1) + 5
+    k_tor = 0.0
+    for b in sel:
+        r = float(np.hypot(b.point[1], b.point[2]))
+        eta = np.array([np.cos(b.beta), np.sin(b.beta)])      # (y, z) of the radial axis
+        zeta = np.array([-eta[1], eta[0]])                     # tangential
+        kf, km = b.k[2] * r * r, b.k[3]
+        k_tor += kf + km
+        # eta . dtheta as a row over [theta_a, psi_a, theta_b, psi_b]
+        row = np.r_[eta, -eta]
+        cols = [tha, psa, thb, psb]
+        # force on u_b per unit F_i r_i: (eta . dtheta) / r; moment -zeta (eta . dtheta)
+        K[ub, cols] += kf / r * row
+        K[thb, cols] -= kf * zeta[0] * row
+        K[psb, cols] -= kf * zeta[1] * row
+        K += km * axis_torque_correction(a_nd, b_nd, n_dof)
+    return K / k_tor if k_tor > 0.0 else K
+
+
+def bar_axis_connectors(ex) -> list:
+    """The per-bar form's end bars as torque-carrying connectors of
+    :class:`OmegaDotObject`: per cage side (packet node, ring node, the summed 6x6
+    stiffness of :func:`~exudyn_rotor.exudyn_build.items.ring_stiffness` for the side's
+    axial torque, zero damping, :func:`bar_axis_torque_correction`); none for the ring
+    form, whose summed connectors are in ``ex.axis_connectors``."""
+    from ..exudyn_build.items import ring_stiffness
+    model = ex.model
+    if ex.bar_form != "per-bar" or not ex.bar_connectors or model.end_bars is None:
+        return []
+    out = []
+    for s in model.end_bars.sides:
+        K6, packet, ring, _ = ring_stiffness(model, s.side)
+        out.append((packet, ring, K6, np.zeros((6, 6)),
+                    bar_axis_torque_correction(model, s.side, model.n_dof)))
+    return out
+
+
 #: parts that are Exudyn connectors in the full model (their moments are physical torques)
 CONNECTOR_PARTS = ("bearings", "armature_coupling", "bars")
 
@@ -135,7 +204,8 @@ class OmegaDotObject:
     the assembly. Removing it makes every torque reaching a body act about the body's own
     axis, as a shaft's torsional moment does. Likewise + sum_c tau_c K_c for each connector
     of ``ex.axis_connectors`` (tau_c its torque on marker 1's body, K_c =
-    :func:`axis_torque_correction`). s_b and tau_c at the end of a step are extrapolated
+    :func:`axis_torque_correction`) and, in the per-bar form, for each cage side's bars
+    (:func:`bar_axis_connectors`, K_c = :func:`bar_axis_torque_correction`). s_b and tau_c at the end of a step are extrapolated
     from the last two steps (2 s_n - s_(n-1), an O(h^2) lag).
 
     Per step (:meth:`update`): two state reads (three with connector damping), a few
@@ -170,8 +240,11 @@ class OmegaDotObject:
         # the connectors' torques about the axis, made to act about each body's own axis:
         # one more scalar each (-tau_B, extrapolated like s_b) times axis_torque_correction
         kc, cc = [], []
-        for a_nd, b_nd, K6, C6 in (ex.axis_connectors if self.nodes else []):
-            mats.append(Pa @ axis_torque_correction(a_nd, b_nd, system.n_dof) @ Pa.T)
+        conns = [(a_, b_, K6, C6, None) for a_, b_, K6, C6 in ex.axis_connectors] + bar_axis_connectors(ex)
+        for a_nd, b_nd, K6, C6, Kc in (conns if self.nodes else []):
+            if Kc is None:
+                Kc = axis_torque_correction(a_nd, b_nd, system.n_dof)
+            mats.append(Pa @ Kc @ Pa.T)
             for rows, A6 in ((kc, K6), (cc, C6)):
                 r_ = np.zeros(system.n_dof)       # -tau_B = A6[phi] (x_B - x_A)
                 r_[6 * (b_nd - 1):6 * b_nd] += A6[3]
