@@ -67,3 +67,42 @@ def test_start_state_is_stated(start_dir):
     assert start_state(t, 1490 + 0 * t, 1500)[0] == "steady"
     assert start_state(t, 0 * t, 1500)[0] == "stalled"
     assert start_state(t, 1500 - 300 * t, 1500)[0] == "decelerating"
+
+
+def test_start_from_an_initial_displacement(tmp_path):
+    """--q0 NODE.DOF:VALUE[,...]: the start begins at rest from that paper-coordinate
+    displacement (start.npz's first row; numpy engine), recorded in summary.json, and the
+    rotor then vibrates laterally (an undeformed DOL start leaves it straight)."""
+    from exudyn_rotor.model.schema import dof_index
+    out = tmp_path / "q0"
+    assert main(["start", BUNDLED, "--supply", "dol", "--duration", "0.005", "--engine", "numpy",
+                 "--q0", "8.v:1e-5,8.w:5e-6", "--q0", "8.theta:-2e-6", "--out", str(out)]) == 0
+    d = np.load(out / "start.npz")
+    q0 = np.zeros(d["q"].shape[1])
+    q0[[dof_index(8, "v"), dof_index(8, "w"), dof_index(8, "theta")]] = 1e-5, 5e-6, -2e-6
+    assert np.max(np.abs(d["q"][0] - q0)) == 0.0
+    v = d["q"][:, dof_index(8, "v")]
+    assert np.max(np.abs(v - v[0])) > 1e-7                 # released: it moves
+    s = json.loads((out / "summary.json").read_text())
+    assert s["initial_displacement"] == {"8.v": 1e-5, "8.w": 5e-6, "8.theta": -2e-6}
+
+
+@pytest.mark.parametrize("q0, words", [
+    ("8.v", "entry is '8.v'"), ("x.v:1e-5", "node is 'x'"), ("19.v:1e-5", "nodes 1..18"),
+    ("8.q:1e-5", "DOF is 'q'"), ("8.v:abc", "not a number"), ("8.v:nan", "finite"),
+    ("8.v:0.5", "<= 0.01 m"), ("8.psi:-0.02", "<= 0.01 rad"), ("8.v:1e-5,8.v:2e-5", "twice"),
+    ("8.v:1e-5,", "entry is ''"),
+])
+def test_bad_q0_one_line_exit_2(q0, words, tmp_path, capsys):
+    code = main(["start", BUNDLED, "--supply", "dol", "--duration", "0.005", "--engine", "numpy",
+                 "--q0", q0, "--out", str(tmp_path / "x")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--q0" in err[0] and words in err[0], err
+    assert not (tmp_path / "x").exists()
+
+
+def test_q0_refused_by_exudyn_linear(tmp_path, capsys):
+    code = main(["start", BUNDLED, "--supply", "dol", "--duration", "0.005", "--q0", "8.v:1e-5",
+                 "--out", str(tmp_path / "x")])        # default engine: exudyn-linear
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "--q0" in err[0] and "exudyn-linear" in err[0], err

@@ -47,11 +47,70 @@ def register(sub) -> None:
     s.add_argument("--engine", choices=("numpy", "exudyn-linear", "exudyn"), default="exudyn-linear",
                    help="exudyn-linear: the linear model in one sparse Exudyn object (fastest); numpy: NumPy "
                         "reference; exudyn: the full Exudyn multibody model (default exudyn-linear)")
+    s.add_argument("--q0", action="append", metavar="NODE.DOF:VALUE[,...]",
+                   help="initial displacement at rest, paper node and DOF (u v w [m], phi theta psi [rad]) as "
+                        "in start.npz's dof_labels, e.g. 8.v:1e-5,8.w:5e-6 (|VALUE| <= "
+                        f"{Q0_MAX_TRANSLATION:g} m or {Q0_MAX_ROTATION:g} rad; repeatable; engines numpy and "
+                        "exudyn; default: undeformed)")
     s.add_argument("--no-load", action="store_true", help="ignore [motor.load] (free acceleration) (default: off)")
     s.add_argument("--save-every", type=int_range(1, 1000, "an integer"), default=1,
                    help="keep every k-th step in start.npz and for the fatigue count [-] (default 1)")
     s.add_argument("--out", required=True, help="output folder (required; written atomically with manifest.json)")
     s.set_defaults(func=cmd_start)
+
+
+#: the largest initial displacement of --q0 [m] and rotation [rad]: a small deflection of
+#: the linear rotor model (a tenth of the bundled rotor's ~1e-1 m radii; 1e-2 rad)
+Q0_MAX_TRANSLATION = 1e-2
+Q0_MAX_ROTATION = 1e-2
+Q0_SPEC = "NODE.DOF:VALUE[,NODE.DOF:VALUE...] with DOF u v w [m] or phi theta psi [rad], e.g. 8.v:1e-5,8.w:5e-6"
+
+
+def parse_q0(texts, model) -> np.ndarray | None:
+    """``--q0`` entries (NODE.DOF:VALUE, comma-separated, repeatable) as the rotor's
+    paper-coordinate initial displacement (None without entries). Refused: a bad form, a
+    node outside 1..n_nodes, an unknown DOF, a DOF given twice, a non-finite value or one
+    beyond Q0_MAX_TRANSLATION [m] / Q0_MAX_ROTATION [rad]."""
+    import math
+
+    from ..model.schema import DOF_NAMES, dof_index
+    if not texts:
+        return None
+    q = np.zeros(model.n_dof)
+    seen = set()
+    key = "--q0"
+    for item in (x for t in texts for x in t.split(",")):
+        item = item.strip()
+        label, sep, val = item.partition(":")
+        nd_s, dot, dof = label.strip().partition(".")
+        if not sep or not dot:
+            raise InputError("<command line>", key, f"entry is {item!r}", Q0_SPEC)
+        try:
+            node = int(nd_s)
+        except ValueError:
+            raise InputError("<command line>", key, f"node is {nd_s!r}, not an integer", Q0_SPEC) from None
+        if not 1 <= node <= model.n_nodes:
+            raise InputError("<command line>", key, f"names node {node}, but the model has nodes 1..{model.n_nodes}",
+                             f"a node number 1..{model.n_nodes}; {Q0_SPEC}")
+        dof = dof.strip()
+        if dof not in DOF_NAMES:
+            raise InputError("<command line>", key, f"DOF is {dof!r}", f"one of {' '.join(DOF_NAMES)}; {Q0_SPEC}")
+        try:
+            v = float(val)
+        except ValueError:
+            raise InputError("<command line>", key, f"value of {node}.{dof} is {val!r}, not a number",
+                             Q0_SPEC) from None
+        rot = dof in ("phi", "theta", "psi")
+        lim = Q0_MAX_ROTATION if rot else Q0_MAX_TRANSLATION
+        if not math.isfinite(v) or abs(v) > lim:
+            raise InputError("<command line>", key, f"value of {node}.{dof} is {val.strip()}",
+                             f"a finite |value| <= {lim:g} {'rad' if rot else 'm'} (a small deflection)")
+        i = dof_index(node, dof)
+        if i in seen:
+            raise InputError("<command line>", key, f"gives {node}.{dof} twice", "each NODE.DOF once")
+        seen.add(i)
+        q[i] = v
+    return q
 
 
 def _interruption(text):
@@ -96,14 +155,17 @@ def shaft_torques(model, q) -> np.ndarray:
     return (phi[:, 1:] - phi[:, :-1]) * torsional_stiffness(sh)[None, :]
 
 
-def run(model, drive, label, duration, dt, engine="numpy", load=..., save_every=1, progress=True):
-    """Run the start and its fatigue assessment; returns (arrays dict for start.npz, fatigue result)."""
+def run(model, drive, label, duration, dt, engine="numpy", load=..., save_every=1, progress=True, q0=None):
+    """Run the start and its fatigue assessment; returns (arrays dict for start.npz, fatigue result).
+    ``q0``: the rotor's initial displacement (paper coordinates; engines numpy and exudyn)."""
     from ..fatigue.assess import assess, torsion_frequencies
     from ..fatigue.stress import stress_map
     from .engines import StartSpec, load_from_model, run_start, structure_from_model
     ld = load_from_model(model) if load is ... else load
     smap = stress_map(model)                 # refuse a cage without a section early
-    r = run_start(model, drive, StartSpec(duration, dt, save_every), engine=engine, progress=progress, load=ld)
+    kw = {} if q0 is None else {"q0": q0}
+    r = run_start(model, drive, StartSpec(duration, dt, save_every), engine=engine, progress=progress, load=ld,
+                  **kw)
     if not np.all(np.isfinite(r.speed)) or np.max(np.abs(r.speed)) > 10 * drive.machine.sync_speed:
         raise RuntimeError("the start diverged (speed non-finite or > 10 x synchronous); try a smaller --dt")
     st = structure_from_model(model, load=ld)
@@ -309,17 +371,23 @@ def cmd_start(a) -> int:
     check_sampling(a.duration, a.dt, a.save_every)
     model = load_model(a.model)
     check_history_size(a.duration, a.dt, a.save_every, model.n_dof)
+    q0 = parse_q0(a.q0, model)
+    if q0 is not None and a.engine == "exudyn-linear":
+        raise InputError("<command line>", "--q0", "is given with --engine exudyn-linear (it starts undeformed)",
+                         "--engine numpy or exudyn for an initial displacement")
     machine = machine_from_model(model)
     drive, label = make_drive(machine, a.supply, a)
     try:
         d, fr, smap = run(model, drive, label, a.duration, a.dt, a.engine, None if a.no_load else ...,
-                          a.save_every, progress=show_progress())
+                          a.save_every, progress=show_progress(), q0=q0)
     except RuntimeError as e:
         raise InputError(a.model, "start", str(e), "a smaller --dt or a shorter --duration") from None
     w = fr.worst
     state, sentence = start_state(d["time"], d["speed_rpm"], float(d["sync_rpm"]))
     summary = {"supply": label, "engine": a.engine, "duration_s": a.duration, "dt_s": a.dt,
                "state_at_end": state, "state_note": sentence,
+               "initial_displacement": {} if q0 is None else
+               {lab: float(x) for lab, x in zip(model_labels(model), q0) if x != 0.0},
                "final_speed_rpm": float(d["speed_rpm"][-1]), "sync_rpm": float(d["sync_rpm"]),
                "peak_airgap_torque_Nm": float(np.max(np.abs(d["airgap_torque"]))),
                "rated_torque_Nm": float(d["rated_torque"]),
