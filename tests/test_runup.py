@@ -280,17 +280,18 @@ def test_ring_connectors_equal_the_per_bar_model_in_time(system):
 
     * Constant speed (3000 rpm, unbalance): equal to 1e-8 at the default tolerance
       (measured: lateral 6e-10, all coordinates 4e-9).
-    * Torque through the bars (a ramp with 2x ripple): the torsion differs by the Newton
-      tolerance of the two runs (measured 1e-7 at rel/abs 1e-6, 2e-9 at 1e-8), so at
-      1e-8 the forms agree to 1e-8.
-    * Lateral motion during an acceleration: the per-bar form contains a second-order
-      geometric term that one 6x6 connector cannot (the bars' twist under the transmitted
-      torque I_ring Omega', 3.8e-5 rad at 45000 rpm/s, times the tilt of the ring). It is
-      proportional to Omega' (halving Omega' halves it: measured 1.13e-6 -> 6.0e-7 at
-      45000 -> 22500 rpm/s), vanishes at constant speed, and is linear in the amplitude
-      (relative 1.13e-6 at 1 and 10 g m unbalance: twist x tilt, not amplitude squared).
-      It is physics of the per-bar form (each bar a spring at its own point), not a defect
-      of the summed stiffness.
+    * Torque through the bars (a ramp with 2x ripple): the torsion agrees to 1e-8
+      (measured 1.7e-9 at Newton rel/abs 1e-6, 2.9e-9 at 1e-8; before the per-bar
+      axis-torque correction 2.2e-8 at 1e-6, 2.1e-9 at 1e-8).
+    * Lateral motion during an acceleration: the bars' twist under the transmitted torque
+      I_ring Omega' times the tilts. Without the per-bar axis-torque correction the
+      per-bar form had a twist x tilt term the summed connector lacks (1.38e-6 at 45000
+      rpm/s, 7.3e-7 at 22500, 1.53e-6 at dt 5e-5: not a time-step effect): Exudyn turns
+      each bar's tangential force with the packet's frame, and its axial force pair sits
+      at two markers the twist puts apart (a couple no bar has). With
+      bar_axis_torque_correction: 3.5e-7 at dt 1e-4, 9.6e-8 at 5e-5 (the h^2 lag of the
+      extrapolated correction), still proportional to Omega' (3.5e-7 -> 1.9e-7 at
+      22500 rpm/s) and linear in the amplitude (1 and 10 g m unbalance: 3.50e-7, 3.52e-7).
     """
     const = SpeedRamp(3000.0, 1.0, from_rpm=3000.0)
     lat0, _, all0 = _ring_vs_per_bar(system, const, 1e-6)
@@ -298,11 +299,11 @@ def test_ring_connectors_equal_the_per_bar_model_in_time(system):
     ramp = SpeedRamp(9000.0, 0.2)
     _, tor6, _ = _ring_vs_per_bar(system, ramp, 1e-6, ripple=50.0, duration=0.05)
     _, tor8, _ = _ring_vs_per_bar(system, ramp, 1e-8, ripple=50.0, duration=0.05)
-    assert tor8 < 1e-8 and tor8 < 0.1 * tor6, (tor6, tor8)
+    assert tor6 < 1e-8 and tor8 < 1e-8, (tor6, tor8)
     T = 0.01    # Omega' = a rpm/s from 3000 rpm (the Newton floor allows 3e-8 there)
     lat = [_ring_vs_per_bar(system, SpeedRamp(3000.0 + a * T, T, from_rpm=3000.0), 3e-8)[0]
            for a in (45000.0, 22500.0)]
-    assert lat[0] < 5e-6 and lat[0] / lat[1] == pytest.approx(2.0, rel=0.15), lat
+    assert lat[0] < 6e-7 and lat[0] / lat[1] == pytest.approx(2.0, rel=0.15), lat
     lat10 = _ring_vs_per_bar(system, SpeedRamp(3450.0, T, from_rpm=3000.0), 3e-8, me=1e-2)[0]
     assert lat10 == pytest.approx(lat[0], rel=0.05), (lat10, lat[0])
 

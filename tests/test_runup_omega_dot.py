@@ -386,14 +386,14 @@ def test_axis_torque_correction_is_exudyns_connector_moment(marker0_on_b):
 def test_per_bar_axis_torque_correction_is_exudyns_bar_connector():
     """The per-bar form (one RigidBodySpringDamper per end bar, marker 0 on the packet,
     marker 1 on the ring) carries a twist as the bars' tangential forces and axial moments,
-    which Exudyn turns with the packet's frame. Exudyn's own generalized forces of the
-    bundled rotor, their twist x tilt part (f(twist + tilt) - f(twist) - f(tilt) + f(0)):
-    on the rings' tilt rows the per-bar form differed from the summed ring connector by
-    16 .. 57 N m (the old engines, no per-bar correction); with tau_B times
-    bar_axis_torque_correction (and the ring form with axis_torque_correction) both give
-    the torque about each ring's own axis: measured 0.11 .. 0.47 N m apart (the bars'
-    second-order geometric terms; the corrections are 32 .. 113 N m). The packet bodies' rows keep
-    the per-bar form's bending-spring geometry (not a frame effect: no correction)."""
+    which Exudyn turns with the packet's frame, and its bars' axial force pairs act at two
+    markers the twist puts apart (a couple on the packet). Exudyn's own generalized forces
+    of the bundled rotor, their twist x tilt part (f(twist + tilt) - f(twist) - f(tilt) +
+    f(0)): on the rings' and packets' tilt rows the per-bar form differed from the summed
+    ring connector by 16 .. 57 N m (rings) and 217 .. 768 N m (packets) (the old engines,
+    no per-bar correction); with tau_B times bar_axis_torque_correction (and the ring form
+    with axis_torque_correction) measured 0.02 .. 0.62 N m apart (the bars' bending
+    springs' second-order terms), every other row as close."""
     import exudyn as exu
     from exudyn_rotor.exudyn_build.build import build_exudyn, finalize_mapping
     from exudyn_rotor.exudyn_build.items import ring_stiffness
@@ -428,7 +428,8 @@ def test_per_bar_axis_torque_correction_is_exudyns_bar_connector():
         tau_b = -(K6[3] @ (tw[6 * (b - 1):6 * b] - tw[6 * (a - 1):6 * a]))
         cp -= tau_b * bar_axis_torque_correction(model, s.side, n) @ tilt
         cr -= tau_b * axis_torque_correction(a, b, n) @ tilt
-    rows = [6 * (s.ring_node - 1) + k for s in sides for k in (4, 5)]
+    rows = [6 * (nd - 1) + k for s in sides for nd in (s.packet_node, s.ring_node) for k in (4, 5)]
     assert np.min(np.abs(fp[rows] - fr[rows])) > 10.0, (fp[rows], fr[rows])
     assert np.max(np.abs(cp[rows] - cr[rows])) < 1.0, (cp[rows], cr[rows])
+    assert np.max(np.abs(cp - cr)) < 1.0
     assert np.max(np.abs(cr[rows] - fr[rows])) > 30.0          # the corrections are not small

@@ -170,3 +170,35 @@ def test_initial_displacement_refused_when_wrong():
     for bad in ([1.0], [1.0, np.nan], [1.0, 2.0, 3.0, 4.0]):
         with pytest.raises(ValueError, match="q0"):
             initial_displacement(st, bad)
+
+
+def test_per_bar_and_ring_bars_agree_with_heavy_rings(model):
+    """The end bars carry the rings' inertia torque: with 30x the rings' inertia (the
+    bundled rotor's bars otherwise carry little) a DOL start from a lateral deflection,
+    0.1 s, Exudyn with one connector per bar vs one summed 6x6 connector per ring, and
+    both vs NumPy (largest lateral difference / largest lateral motion). Measured before
+    the per-bar axis-torque correction: per-bar vs ring 1.4e-5, per-bar vs numpy 1.5e-5
+    (the bars' forces turned with the packet's frame and their axial pairs' twist
+    couple); with it 2.9e-9 and 2.0e-6 (ring vs numpy 2.0e-6: the one-step lag of the
+    extrapolated corrections)."""
+    import dataclasses
+    heavy = load_model(BUNDLED)
+    heavy.rings = [dataclasses.replace(r, I_P=30 * r.I_P, I_0P=30 * r.I_0P) for r in heavy.rings]
+    q0, lat = _static_lateral_deflection(heavy)
+    mach = machine_from_model(heavy)
+    sp = StartSpec(0.1, 1e-4)
+    r = {}
+    for key, eng, kw in (("numpy", "numpy", {}), ("per-bar", "exudyn", {"bars": "per-bar"}),
+                         ("ring", "exudyn", {"bars": "ring"})):
+        r[key] = run_start(heavy, Drive(mach, dol_for(mach, switch_angle_deg=30.0)), sp, engine=eng,
+                           progress=False, q0=q0, **kw)
+    la = r["numpy"].q[:, lat]
+    scale = np.max(np.abs(la))
+
+    def rel(a, b):
+        return np.max(np.abs(r[a].q[:, lat] - r[b].q[:, lat])) / scale
+
+    assert np.max(np.abs(la[-1] - q0[lat])) > 0.1 * np.max(np.abs(q0))
+    assert rel("per-bar", "ring") < 1e-7, rel("per-bar", "ring")
+    assert rel("per-bar", "numpy") < 5e-6 and rel("ring", "numpy") < 5e-6, (rel("per-bar", "numpy"),
+                                                                         rel("ring", "numpy"))

@@ -18,11 +18,11 @@ linear equations are the true large rotation (bars and bodies turn, torque x til
 coupling), ~1e-3 relative on a fast ramp.
 
 Ring vs per-bar (measured, tests/test_runup.py): equal to 1e-8 at constant speed; with
-torque through the bars the torsion differs by the Newton tolerance (``rel_tol``,
-``abs_tol``: 1e-7 at 1e-6, 2e-9 at 1e-8); the lateral motion during an acceleration
-differs by the per-bar form's second-order geometric term (the bars' twist under the
-transmitted torque I_ring Omega' times the ring's tilt: ~1e-6 relative at 45000 rpm/s,
-proportional to Omega'), which one 6x6 connector cannot contain.
+torque through the bars the torsion to 1.7e-9 .. 2.9e-9 (``rel_tol``, ``abs_tol`` 1e-6 ..
+1e-8); the lateral motion during an acceleration
+(the bars' twist under the transmitted torque I_ring Omega' times the tilts) by 3.5e-7
+at 45000 rpm/s, dt 1e-4 (9.6e-8 at 5e-5: the h^2 lag of the per-bar correction below;
+1.4e-6 .. 1.5e-6 at either dt without it).
 
 The Omega' term (``RunupSpec.omega_dot_term``). Drive, ripple and load torques act on
 the spin coordinate c of each node (a generalized force on the third Rxyz angle only, as
@@ -51,13 +51,13 @@ with the drive on the armature (torque through shaft, couplings and bars), to 1.
 connector torques under the start's torsional vibration; before the connector correction
 1.0e-4 .. 2.4e-4 at every dt, 1.6e-4 .. 3.8e-4 with the couplings' markers swapped).
 Per-bar connectors (``bars="per-bar"``) turn each bar's tangential force and axial
-moment with the packet's frame in the same way: :func:`bar_axis_torque_correction` (one
-scalar per cage side, the side's summed torque) makes them act about the ring's own axis
-too (Exudyn's generalized forces, twist x tilt part, bundled rotor: per-bar vs ring on the
-rings' tilt rows 16 .. 57 N m apart before, 0.11 .. 0.47 N m with both corrections,
-tests/test_runup_omega_dot.py). What stays is the per-bar form's own geometry (its bars'
-bending springs under twist x tilt, on the packet bodies; the run-up: the same agreement
-as the ring form, 6e-6 .. 2.7e-5 at 2.5e-5).
+moment with the packet's frame in the same way, and each bar's axial force pair acts at
+two markers that the twist puts apart (a couple on the packet body):
+:func:`bar_axis_torque_correction` (one scalar per cage side, the side's summed torque)
+removes both (Exudyn's generalized forces, twist x tilt part, bundled rotor: per-bar vs
+ring on the packets' and rings' tilt rows up to 768 N m apart before, 0.62 N m with the
+corrections, tests/test_runup_omega_dot.py; a DOL start from a lateral deflection with
+30x ring inertia, per-bar vs ring 1.4e-5 -> 2.9e-9, tests/test_start_coupled.py).
 
 With the default drive on one node the torsional vibration makes the rigid bodies'
 gyroscopics follow their true spin Omega + phi', a torsion-lateral coupling the linear engines lack: 3.6e-3 on Friswell (x0.23 with a 10x
@@ -137,10 +137,19 @@ def bar_axis_torque_correction(model, side: str, n_dof: int) -> np.ndarray:
       the axial-moment form: the mean of zeta (eta . dtheta) over the ring is e_x x dtheta / 2).
 
     Under a twist the shares are k_zeta,i r_i^2 and k_xixi,i of the side's torsional
-    stiffness sum (k_zeta r^2 + k_xixi) (the phi-phi entry of the summed ring stiffness);
-    broken or damaged bars (scaled k) carry their own shares. Adding tau_B times this
-    matrix to the stiffness makes the bars' torque act about body b's own axis, as the
-    ring form's summed connector has it with :func:`axis_torque_correction`."""
+    stiffness sum k_tor = sum (k_zeta r^2 + k_xixi) (the phi-phi entry of the summed ring
+    stiffness); broken or damaged bars (scaled k) carry their own shares.
+
+    One more twist x tilt term, on the packet body a: a bar's axial force F_i = -k_xi,i
+    delta_i (delta_i its axial stretch u_b - u_a - r_i zeta_i . (tilt_b - tilt_a)) acts on
+    both bodies along marker 0's axis, at the two markers, which the twist dphi puts
+    dphi r_i zeta_i apart: a couple (P_b - P_a) x F that no bar has (its end forces are
+    collinear) and the ring form (both markers on the axis) lacks; with dphi = -tau_B /
+    k_tor it is removed from body a's tilt rows.
+
+    Adding tau_B times this matrix to the stiffness makes the bars' torque act about
+    body b's own axis, as the ring form's summed connector has it with
+    :func:`axis_torque_correction`, and removes the couple."""
     from ..assembly.end_bars import bars as end_bars
     sel = [b for b in end_bars(model) if b.side == side]
     K = np.zeros((n_dof, n_dof))
@@ -148,7 +157,7 @@ def bar_axis_torque_correction(model, side: str, n_dof: int) -> np.ndarray:
         return K
     a_nd, b_nd = sel[0].packet_node, sel[0].ring_node
     tha, psa = 6 * (a_nd - 1) + 4, 6 * (a_nd - 1) + 5
-    ub, thb, psb = 6 * (b_nd - 1), 6 * (b_nd - 1) + 4, 6 * (b_nd - 1) + 5
+    ua, ub, thb, psb = 6 * (a_nd - 1), 6 * (b_nd - 1), 6 * (b_nd - 1) + 4, 6 * (b_nd - 1) + 5
     k_tor = 0.0
     for b in sel:
         r = float(np.hypot(b.point[1], b.point[2]))
@@ -164,6 +173,14 @@ def bar_axis_torque_correction(model, side: str, n_dof: int) -> np.ndarray:
         K[thb, cols] -= kf * zeta[0] * row
         K[psb, cols] -= kf * zeta[1] * row
         K += km * axis_torque_correction(a_nd, b_nd, n_dof)
+        # the axial force's couple on the packet (see the docstring): per unit dphi (tau_B =
+        # -k_tor dphi) r k_xi delta eta, delta = the bar's axial stretch (paper rows)
+        delta = np.zeros(n_dof)
+        delta[ua], delta[ub] = -1.0, 1.0
+        delta[[tha, psa]] += r * zeta
+        delta[[thb, psb]] -= r * zeta
+        K[tha] += b.k[0] * r * eta[0] * delta
+        K[psa] += b.k[0] * r * eta[1] * delta
     return K / k_tor if k_tor > 0.0 else K
 
 
