@@ -12,13 +12,17 @@ Only the PUBLIC handles of the build are used (``ex.mbs``, ``ex.nodes``, ``ex.sy
   equations of the NumPy engine: the torques on c only (drive, the FE shaft's torsion, the
   load coupling) and the connectors' moments, which Exudyn's RigidBodySpringDamper turns with
   marker 0's frame (``ex.axis_connectors``,
-  :func:`~exudyn_rotor.runup.exudyn_full.axis_torque_correction`). Without it a body got
+  :func:`~exudyn_rotor.runup.exudyn_full.axis_torque_correction`; the end bars, one
+  connector per bar by default, with
+  :func:`~exudyn_rotor.runup.exudyn_full.bar_axis_torque_correction`). Without it a body got
   its start torque times a tilt (its own, or relative to its neighbour) as a lateral
   moment. Measured (a DOL start from a static lateral deflection, 0.1 s, bundled rotor,
   tests/test_start_coupled.py), exudyn vs numpy, largest lateral difference / largest
   lateral motion: 7.3e-5 uncorrected, 2.7e-5 with the bodies' own term only, 2.8e-6 with
-  both at dt 1e-4 (1.5e-6 at 5e-5: the one-step lag of the extrapolated torques); speed,
-  air-gap and coupling torques unchanged (4e-9, 2e-10, 3e-9);
+  both at dt 1e-4 (1.5e-6 at 5e-5: the one-step lag of the extrapolated torques), 2.69e-6
+  with the bars' correction too (= the summed ``bars="ring"`` form; per-bar vs ring
+  1.9e-7 -> 1.1e-9, with 30x ring inertia 1.4e-5 -> 2.9e-9); speed, air-gap and coupling
+  torques unchanged (4e-9, 2e-10, 3e-9);
 * with a load: a one-coordinate ``NodeGenericODE2`` (the load angle) and an
   ``ObjectGenericODE2`` over [the coupling node, the load node] holding the load inertia,
   the coupling spring-damper between the node's spin angle c and the load angle, and the
