@@ -237,7 +237,7 @@ class Stepper:
 
     def __init__(self, st: Structure, drive: Drive, h: float):
         self.st, self.drive, self.h = st, drive, h
-        self.lam = np.zeros(4)
+        self.lam = (0.0, 0.0, 0.0, 0.0)      # Python floats (see fast_advance)
         self._Te = None            # T_e of the current flux linkages (cached)
         self._t = None             # time of the current flux linkages (after a step)
         self._electrical = drive.electrical
@@ -275,7 +275,9 @@ class Stepper:
         """:meth:`advance` as one closure ``adv(t1, om0, omL0)`` (the engines' hot path:
         the drive's step, the supply voltages and the load torque inlined, each voltage
         computed once). The same arithmetic in the same order, so bit-identical results;
-        the stepper's ``lam``, ``_Te`` and ``_t`` are kept up to date. Falls back to
+        the stepper's ``lam``, ``_Te`` and ``_t`` are kept up to date (``lam`` as Python
+        floats: NumPy scalars, e.g. of the initial ``np.zeros(4)``, would carry through
+        every step at ~3x the cost per operation, the same IEEE results). Falls back to
         :meth:`advance` for a torque supply and for a supply with an interruption."""
         drive, st, h, J = self.drive, self.st, self.h, self.J
         sup = drive.supply
@@ -292,6 +294,7 @@ class Stepper:
                 Te0 = self._Te if self._Te is not None else drive.torque(self.lam, om0)
                 t0 = self._t if self._t is not None else t1 - h
                 v0 = qd(t0)
+                self.lam = tuple(float(x) for x in self.lam)
             else:
                 Te0, t0, v0 = Te_prev, t_prev, v_prev
             TL0 = load_torque(omL0) if load_torque is not None else 0.0

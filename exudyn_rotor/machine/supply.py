@@ -74,7 +74,7 @@ class DirectOnLine:
         a supply whose frequency or amplitude varies gives its own :meth:`qd_closed`."""
         if type(self) is not DirectOnLine:
             return self.qd_closed
-        c_w, c_ph, c_v = 2 * np.pi * self.f_hz, float(np.radians(self.switch_angle_deg)), self.V_peak
+        c_w, c_ph, c_v = float(2 * np.pi * self.f_hz), float(np.radians(self.switch_angle_deg)), float(self.V_peak)
         cos, sin = math.cos, math.sin
 
         def qd(t: float) -> tuple[float, float]:
@@ -137,14 +137,14 @@ class TorqueSupply:
 
 def dol_for(machine, switch_angle_deg: float = 0.0, interruption=None) -> DirectOnLine:
     """The rated direct-on-line supply of ``machine`` (peak phase voltage sqrt(2) V_ph)."""
-    return DirectOnLine(V_peak=np.sqrt(2.0) * machine.phase_voltage_rms, f_hz=machine.rated_frequency,
+    return DirectOnLine(V_peak=float(np.sqrt(2.0) * machine.phase_voltage_rms), f_hz=machine.rated_frequency,
                         switch_angle_deg=switch_angle_deg, interruption=interruption)
 
 
 def vf_for(machine, ramp_time: float, f_start: float = 0.5, boost: float = 0.03,
            switch_angle_deg: float = 0.0, interruption=None) -> VfRamp:
     """A V/f ramp to the rated point of ``machine``; ``boost`` = V_boost / V_rated."""
-    Vp = np.sqrt(2.0) * machine.phase_voltage_rms
+    Vp = float(np.sqrt(2.0) * machine.phase_voltage_rms)     # Python floats: the hot path's arithmetic
     return VfRamp(V_peak=Vp, f_hz=machine.rated_frequency, switch_angle_deg=switch_angle_deg,
                   interruption=interruption, f_start=f_start, ramp_time=ramp_time,
                   V_boost=boost * Vp)
