@@ -82,6 +82,10 @@ def test_fast_advance_equals_advance(model, supply, kind):
         assert ra == rb and tuple(a.lam) == tuple(b.lam) and a.torque_now(om) == b.torque_now(om)
         om, omL = ra[0], 0.9 * ra[0] - 0.1
     assert np.any(np.asarray(a.lam) != 0.0) or supply == "kloss"
+    # the hot path stays in Python floats (NumPy scalars cost ~3x per operation; the
+    # stepper's initial np.zeros(4) and the supplies' np.float64 V_peak used to carry them)
+    if supply in ("dol", "vf"):
+        assert all(type(x) is float for x in b.lam) and type(rb[1]) is float, [type(x) for x in b.lam]
 
 
 @pytest.mark.parametrize("method", ["spectral", "lu"])
