@@ -23,6 +23,11 @@ Only the PUBLIC handles of the build are used (``ex.mbs``, ``ex.nodes``, ``ex.sy
   with the bars' correction too (= the summed ``bars="ring"`` form; per-bar vs ring
   1.9e-7 -> 1.1e-9, with 30x ring inertia 1.4e-5 -> 2.9e-9); speed, air-gap and coupling
   torques unchanged (4e-9, 2e-10, 3e-9);
+* in :func:`run_exudyn` (:func:`sparse_shaft`): the shaft's FE matrices as sparse
+  containers and its Omega G as one rescaled sparse pattern, as in the run-up's full
+  model (measured: 1.6x (per-bar) .. 1.9x (ring) the steps per second of the dense shaft,
+  the same results to the digits of the tests: exudyn vs numpy 2.69e-6 lateral, 3.8e-9
+  speed);
 * with a load: a one-coordinate ``NodeGenericODE2`` (the load angle) and an
   ``ObjectGenericODE2`` over [the coupling node, the load node] holding the load inertia,
   the coupling spring-damper between the node's spin angle c and the load angle, and the
@@ -70,6 +75,7 @@ class ExudynMachine:
     load_object: int | None = None
     stepper: Stepper | None = None
     record: dict = field(default_factory=dict)
+    shaft_damping: object = None   # a SparsePattern of the shaft's Omega G (+ D_extra), see sparse_shaft
 
     def structure(self) -> Structure:
         """The paper-coordinate bookkeeping (spin vector, weights, inertia) of the stepper."""
@@ -104,6 +110,21 @@ def add_machine(ex, drive: Drive, load=None) -> ExudynMachine:
     return em
 
 
+def sparse_shaft(em: ExudynMachine) -> None:
+    """Before ``mbs.Assemble()``: the shaft's banded FE matrices as sparse containers and
+    its damping Omega G (+ extra shaft damping) as one constant sparse pattern rescaled
+    per step, as the run-up's full model has them (Exudyn's residual and mass-matrix
+    assembly then cost O(nnz) instead of O(n^2) per step; the per-step damping update
+    hands Exudyn triplets instead of a dense matrix)."""
+    from ..runup.exudyn_linear import SparsePattern, matrix_container
+    ex = em.ex
+    D_extra = ex.D_shaft_extra_ex if ex.D_shaft_extra_ex is not None else np.zeros_like(ex.G_shaft_ex)
+    em.shaft_damping = SparsePattern(D_extra, ex.G_shaft_ex)
+    ex.mbs.SetObjectParameter(ex.shaft_object, "massMatrix", matrix_container(ex.M_shaft_ex))
+    ex.mbs.SetObjectParameter(ex.shaft_object, "stiffnessMatrix", matrix_container(ex.K_shaft_ex))
+    ex.mbs.SetObjectParameter(ex.shaft_object, "dampingMatrix", em.shaft_damping.container(ex.omega))
+
+
 class _Recorder:
     """The PreStep function of a start: reads the multibody state, advances the machine,
     sets the loads, keeps every k-th state (see :meth:`ExudynMachine.install`)."""
@@ -127,6 +148,7 @@ class _Recorder:
         self.LAM = np.zeros((ns, 4)); self.TE = np.zeros(ns)
         self.i = 0
         self.j = 0
+        self.circ = ex.extra_object is not None and bool(np.any(ex.K_circ_ex))
 
     def paper(self, x):
         x = np.asarray(x)
@@ -138,7 +160,15 @@ class _Recorder:
 
     def apply(self, om, f):
         em = self.em
-        em.ex.set_spin_speed(om)
+        if em.shaft_damping is None:
+            em.ex.set_spin_speed(om)
+        else:                   # set_spin_speed with the sparse shaft (see sparse_shaft)
+            ex = em.ex
+            ex.mbs.SetObjectParameter(ex.shaft_object, "dampingMatrix", em.shaft_damping.container(om))
+            if self.circ:
+                ex.mbs.SetObjectParameter(ex.extra_object, "stiffnessMatrix",
+                                          ex.extra_stiffness_ex + om * ex.K_circ_ex)
+            ex.omega = float(om)
         self.force[em.torque_index] = f[self.torque_dofs]
         em.acc.set_force(em.ex.mbs, self.force)
         if em.load is not None:
@@ -214,6 +244,7 @@ def run_exudyn(model, drive: Drive, spec: StartSpec, load=None, progress: bool =
     N = spec.n_steps(model.source)
     ex = build_exudyn(model, speed_rpm=0.0, system=system, assemble_mbs=False, bars=bars)
     em = add_machine(ex, drive, load)
+    sparse_shaft(em)
     ex.mbs.Assemble()
     finalize_mapping(ex)
     if q0 is not None:
