@@ -31,8 +31,8 @@ from .load import Load
 def run_start(model: RotorModel, drive: Drive, spec: StartSpec, engine: str = "numpy",
               progress: bool = True, system=None, load: Load | None = ..., **kw) -> StartResult:
     """Start ``model`` with ``drive``. Engines (:data:`ENGINES`): ``numpy`` (reference,
-    a dense LU per step by default, or the exact decoupled step with ``method='spectral'``), ``exudyn`` (the full multibody model of ``build_exudyn``: bodies turn,
-    124 bar connectors), ``exudyn-linear`` (the same linear matrices as ``numpy`` in one sparse
+    a dense LU per step by default, or the exact decoupled step with ``method='spectral'``), ``exudyn`` (the full multibody model of ``build_exudyn``: bodies turn;
+    ``bars="per-bar"`` for 124 bar connectors instead of one summed connector per ring), ``exudyn-linear`` (the same linear matrices as ``numpy`` in one sparse
     Exudyn generic ODE2 object; the fast path). ``load``: default = the model's
     ``[motor.load]``; None = no load. ``q0=`` (numpy, exudyn): an initial displacement in
     paper coordinates (:func:`~.core.initial_displacement`), e.g. a lateral deflection."""

@@ -233,9 +233,11 @@ def set_initial_displacement(em: ExudynMachine, q0) -> None:
 
 
 def run_exudyn(model, drive: Drive, spec: StartSpec, load=None, progress: bool = True, system=None,
-               newton_tol: float = 1e-8, sparse: bool = True, q0=None, bars: str = "per-bar") -> StartResult:
-    """Start the full multibody rotor (rigid bodies, bearings, the end bars as 124 bar
-    connectors, or with ``bars="ring"`` one summed 6x6 connector per ring);
+               newton_tol: float = 1e-8, sparse: bool = True, q0=None, bars: str = "ring") -> StartResult:
+    """Start the full multibody rotor (rigid bodies, bearings, the end bars as one exactly
+    equivalent summed 6x6 connector per ring, the default as in the run-up's full model, or
+    with ``bars="per-bar"`` 124 bar connectors: the same start to 1e-9 of the lateral motion,
+    tests/test_start_coupled.py, at ~1/3 of the steps per second);
     ``q0``: an initial displacement (paper coordinates, default none)."""
     import exudyn as exu
 
