@@ -12,13 +12,22 @@ Only the PUBLIC handles of the build are used (``ex.mbs``, ``ex.nodes``, ``ex.sy
   equations of the NumPy engine: the torques on c only (drive, the FE shaft's torsion, the
   load coupling) and the connectors' moments, which Exudyn's RigidBodySpringDamper turns with
   marker 0's frame (``ex.axis_connectors``,
-  :func:`~exudyn_rotor.runup.exudyn_full.axis_torque_correction`). Without it a body got
+  :func:`~exudyn_rotor.runup.exudyn_full.axis_torque_correction`; the end bars, one
+  connector per bar by default, with
+  :func:`~exudyn_rotor.runup.exudyn_full.bar_axis_torque_correction`). Without it a body got
   its start torque times a tilt (its own, or relative to its neighbour) as a lateral
   moment. Measured (a DOL start from a static lateral deflection, 0.1 s, bundled rotor,
   tests/test_start_coupled.py), exudyn vs numpy, largest lateral difference / largest
   lateral motion: 7.3e-5 uncorrected, 2.7e-5 with the bodies' own term only, 2.8e-6 with
-  both at dt 1e-4 (1.5e-6 at 5e-5: the one-step lag of the extrapolated torques); speed,
-  air-gap and coupling torques unchanged (4e-9, 2e-10, 3e-9);
+  both at dt 1e-4 (1.5e-6 at 5e-5: the one-step lag of the extrapolated torques), 2.69e-6
+  with the bars' correction too (= the summed ``bars="ring"`` form; per-bar vs ring
+  1.9e-7 -> 1.1e-9, with 30x ring inertia 1.4e-5 -> 2.9e-9); speed, air-gap and coupling
+  torques unchanged (4e-9, 2e-10, 3e-9);
+* in :func:`run_exudyn` (:func:`sparse_shaft`): the shaft's FE matrices as sparse
+  containers and its Omega G as one rescaled sparse pattern, as in the run-up's full
+  model (measured: 1.6x (per-bar) .. 1.9x (ring) the steps per second of the dense shaft,
+  the same results to the digits of the tests: exudyn vs numpy 2.69e-6 lateral, 3.8e-9
+  speed);
 * with a load: a one-coordinate ``NodeGenericODE2`` (the load angle) and an
   ``ObjectGenericODE2`` over [the coupling node, the load node] holding the load inertia,
   the coupling spring-damper between the node's spin angle c and the load angle, and the
@@ -66,6 +75,7 @@ class ExudynMachine:
     load_object: int | None = None
     stepper: Stepper | None = None
     record: dict = field(default_factory=dict)
+    shaft_damping: object = None   # a SparsePattern of the shaft's Omega G (+ D_extra), see sparse_shaft
 
     def structure(self) -> Structure:
         """The paper-coordinate bookkeeping (spin vector, weights, inertia) of the stepper."""
@@ -100,6 +110,21 @@ def add_machine(ex, drive: Drive, load=None) -> ExudynMachine:
     return em
 
 
+def sparse_shaft(em: ExudynMachine) -> None:
+    """Before ``mbs.Assemble()``: the shaft's banded FE matrices as sparse containers and
+    its damping Omega G (+ extra shaft damping) as one constant sparse pattern rescaled
+    per step, as the run-up's full model has them (Exudyn's residual and mass-matrix
+    assembly then cost O(nnz) instead of O(n^2) per step; the per-step damping update
+    hands Exudyn triplets instead of a dense matrix)."""
+    from ..runup.exudyn_linear import SparsePattern, matrix_container
+    ex = em.ex
+    D_extra = ex.D_shaft_extra_ex if ex.D_shaft_extra_ex is not None else np.zeros_like(ex.G_shaft_ex)
+    em.shaft_damping = SparsePattern(D_extra, ex.G_shaft_ex)
+    ex.mbs.SetObjectParameter(ex.shaft_object, "massMatrix", matrix_container(ex.M_shaft_ex))
+    ex.mbs.SetObjectParameter(ex.shaft_object, "stiffnessMatrix", matrix_container(ex.K_shaft_ex))
+    ex.mbs.SetObjectParameter(ex.shaft_object, "dampingMatrix", em.shaft_damping.container(ex.omega))
+
+
 class _Recorder:
     """The PreStep function of a start: reads the multibody state, advances the machine,
     sets the loads, keeps every k-th state (see :meth:`ExudynMachine.install`)."""
@@ -123,6 +148,7 @@ class _Recorder:
         self.LAM = np.zeros((ns, 4)); self.TE = np.zeros(ns)
         self.i = 0
         self.j = 0
+        self.circ = ex.extra_object is not None and bool(np.any(ex.K_circ_ex))
 
     def paper(self, x):
         x = np.asarray(x)
@@ -134,7 +160,15 @@ class _Recorder:
 
     def apply(self, om, f):
         em = self.em
-        em.ex.set_spin_speed(om)
+        if em.shaft_damping is None:
+            em.ex.set_spin_speed(om)
+        else:                   # set_spin_speed with the sparse shaft (see sparse_shaft)
+            ex = em.ex
+            ex.mbs.SetObjectParameter(ex.shaft_object, "dampingMatrix", em.shaft_damping.container(om))
+            if self.circ:
+                ex.mbs.SetObjectParameter(ex.extra_object, "stiffnessMatrix",
+                                          ex.extra_stiffness_ex + om * ex.K_circ_ex)
+            ex.omega = float(om)
         self.force[em.torque_index] = f[self.torque_dofs]
         em.acc.set_force(em.ex.mbs, self.force)
         if em.load is not None:
@@ -199,16 +233,20 @@ def set_initial_displacement(em: ExudynMachine, q0) -> None:
 
 
 def run_exudyn(model, drive: Drive, spec: StartSpec, load=None, progress: bool = True, system=None,
-               newton_tol: float = 1e-8, sparse: bool = True, q0=None) -> StartResult:
-    """Start the full multibody rotor (124 bar connectors, rigid bodies, bearings);
+               newton_tol: float = 1e-8, sparse: bool = True, q0=None, bars: str = "ring") -> StartResult:
+    """Start the full multibody rotor (rigid bodies, bearings, the end bars as one exactly
+    equivalent summed 6x6 connector per ring, the default as in the run-up's full model, or
+    with ``bars="per-bar"`` 124 bar connectors: the same start to 1e-9 of the lateral motion,
+    tests/test_start_coupled.py, at ~1/3 of the steps per second);
     ``q0``: an initial displacement (paper coordinates, default none)."""
     import exudyn as exu
 
     from ..exudyn_build.build import build_exudyn, finalize_mapping
     h = spec.dt
     N = spec.n_steps(model.source)
-    ex = build_exudyn(model, speed_rpm=0.0, system=system, assemble_mbs=False)
+    ex = build_exudyn(model, speed_rpm=0.0, system=system, assemble_mbs=False, bars=bars)
     em = add_machine(ex, drive, load)
+    sparse_shaft(em)
     ex.mbs.Assemble()
     finalize_mapping(ex)
     if q0 is not None:
