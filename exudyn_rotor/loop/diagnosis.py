@@ -487,6 +487,17 @@ def _form_search(model, data, target: Target, cands: list, base: FitResult, asm)
     return out
 
 
+def untestable(c: Candidate, target: Target) -> bool:
+    """True when candidate ``c`` cannot be tested against the noise: as many fitted
+    parameters as paired modes (no degrees of freedom) while the noise is assumed (no
+    std_hz). Such a fit reproduces any n numbers, noise included (seed-501 case 63: five
+    modes of noise only at 0.22 %, judged at the assumed 0.1 %, 'explained' by an added
+    mass of 2 kg), and with no residual left the scatter of the data cannot be estimated
+    either; with std_hz given the base residual's significance is a real test, and the
+    largest residual is still tested (selection.residual_tests)."""
+    return bool(target.sigma_assumed and c.tests["dof"] < 1)
+
+
 def _select(model, target, base, cands, names, asm, loc, msgs, data=None):
     """Forward selection (verdict, chosen, steps, reasons)."""
     h0, _ = holdout(target, base)
@@ -619,7 +630,14 @@ def _diagnose(model, data, names, progress, rel_std, t0) -> Diagnosis:
     chosen, verdict, reasons, steps, alts = None, "no significant residual", [], [], []
     if significant and skipped is None:
         verdict = "unexplained residual"
-        if cands:
+        if cands and untestable(cands[0], target):
+            c0 = cands[0]
+            reasons = [f"{c0.name}: {c0.fit.k} parameters (p and the effect's) for {target.n} "
+                       "paired modes leave no degrees of freedom and the noise is not given "
+                       "(no std_hz): its residual cannot be compared with the noise, so the "
+                       "effect is not claimed (measure more modes or give std_hz)"]
+            msgs.append(reasons[0])
+        elif cands:
             verdict, chosen, steps, reasons = _select(model, target, base, cands, names, asm,
                                                       loc, msgs, data=data)
     if chosen is not None:
@@ -676,13 +694,18 @@ def _scatter(fit: FitResult, target: Target, source: str) -> dict:
 
 
 def candidate_noise(d: Diagnosis) -> dict | None:
-    """When nothing was chosen: the scatter of the best candidate by BIC (its own pairs),
+    """When nothing was chosen: the scatter of the best candidate by BIC with degrees of
+    freedom left (its own pairs),
     if it lowers the base tuning's BIC. A large effect judged at a too small assumed noise
     leaves a residual above it and is rejected, while the base tuning's scatter contains the
     effect itself (seed-47 case 24: spin speed, true noise 0.28 %, judged at 0.1 %)."""
     if d.chosen is not None or not d.candidates or d.base_fit is None:
         return None
-    best = min(d.candidates, key=lambda c: c.bic)
+    # a candidate without degrees of freedom leaves no scatter to estimate the noise from
+    testable = [c for c in d.candidates if c.tests["dof"] >= 1]
+    if not testable:
+        return None
+    best = min(testable, key=lambda c: c.bic)
     if not best.bic < bic(d.base_fit):
         return None
     tg = best.target if best.target is not None else d.target
