@@ -326,8 +326,33 @@ def _other_choices(model, target, c: Candidate, asm, data) -> list:
     return opts
 
 
+def effect_identified(fit: FitResult, names) -> bool:
+    """Whether the data identify the effect whose parameters are ``names`` in ``fit``: one
+    of them is identified, or every one is constrained by the data and its only flaw is a
+    collinearity with the effect's own other parameters (no weak direction, not at a bound,
+    posterior std below half the prior std). The data then fix the effect's combination
+    and only its split is open: an added mass near a shaft end acts on the lateral modes
+    through its mass and its diametral inertia alike (seed-501 case 120: 14 kg at node 1,
+    chi2 3442 -> 8, mass and radius of gyration correlated by 0.98, so neither was
+    'identified' and the effect was rejected)."""
+    from .updating import CORR_MAX
+    idx = [fit.names.index(n) for n in names if n in fit.names]
+    if any(fit.identified[i] for i in idx):
+        return True
+    if len(idx) < 2:
+        return False
+    corr = np.asarray(fit.correlation, float)
+    for i in idx:
+        if not str(fit.flags[i]).startswith("collinear with"):
+            return False
+        partners = {j for j in range(len(fit.names)) if j != i and abs(corr[i, j]) > CORR_MAX}
+        if not partners <= set(idx):
+            return False
+    return True
+
+
 def _identified(c: Candidate) -> bool:
-    return any(v["identified"] for v in c.effect_parameters(c.effects[-1][0]).values())
+    return effect_identified(c.fit, list(c.effect_parameters(c.effects[-1][0])))
 
 
 def _p_plausible(model, pb: Problem, fit: FitResult) -> bool:
@@ -418,11 +443,15 @@ def accept(new: Candidate, current_fit: FitResult, current_holdout: float,
     dbic = bic(current_fit) - new.bic
     ok_bic = dbic > DBIC_MIN
     ok_hold = new.holdout_chi2 is not None and new.holdout_chi2 < current_holdout
-    ok_id = any(v["identified"] for v in new.effect_parameters(added).values())
+    ok_id = effect_identified(new.fit, list(new.effect_parameters(added)))
     reasons = [f"{added}: BIC lower by {dbic:.1f} (need > {DBIC_MIN})",
                f"{added}: hold-out chi2 {new.holdout_chi2:.1f} vs {current_holdout:.1f}",
                f"{added}: " + ("effect parameter identified" if ok_id
-                               else "no effect parameter identified")]
+                               else "no effect parameter identified")
+               + ("" if not ok_id or any(v["identified"] for v in
+                                         new.effect_parameters(added).values())
+                  else " (its parameters are collinear with each other only: their "
+                       "combination is determined, not their split)")]
     return ok_bic and ok_hold and ok_id, reasons
 
 
