@@ -59,7 +59,11 @@ def run_case(folder: str, model_path: str) -> dict:
     small = {k: rep.get(k) for k in ("verdict", "chosen_effect", "effect_parameters", "effects",
                                      "localisation")}
     small["diagnostics"] = {"chosen_choice": rep["diagnostics"].get("chosen_choice"),
-                            "localisation": rep["diagnostics"].get("localisation")}
+                            "localisation": rep["diagnostics"].get("localisation"),
+                            # what the report says about a broken-bar group's position (the
+                            # grader's identifiability-aware rule reads it)
+                            "position_notes": [m for m in rep["diagnostics"].get("messages") or []
+                                               if isinstance(m, str) and "broken-bar" in m]}
     return {"verdict": rep["verdict"], "report": small,
             "error_before": None if eb["rms_rel"] is None else 100.0 * eb["rms_rel"],
             "error_after": None if ea["rms_rel"] is None else 100.0 * ea["rms_rel"],
@@ -117,7 +121,7 @@ def write_out(path: Path, rows, truths, text: str, results=None) -> None:
 def main(argv=None) -> int:
     a = parse_args(argv)
     if a.regrade:
-        return regrade(Path(a.regrade))
+        return regrade(Path(a.regrade), a.model)
     from tqdm import tqdm
 
     from exudyn_rotor import default_model_path
@@ -152,7 +156,7 @@ def main(argv=None) -> int:
                 fh.write(json.dumps({"case": i, "result": results[i]}, default=str) + "\n")
                 fh.flush()
         results = [results[i] for i in range(len(truths))]
-        rows, text = grade_all(truths, results, model.end_bars.count, a.seed)
+        rows, text = grade_all(truths, results, model.end_bars.count, a.seed, model)
         print(text)
         if a.out:
             write_out(Path(a.out), rows, truths, text, results)
@@ -163,8 +167,15 @@ def main(argv=None) -> int:
             shutil.rmtree(work, ignore_errors=True)
 
 
-def grade_all(truths, results, bar_count: int, seed) -> tuple[list, str]:
-    rows = [grading.grade(t, r, bar_count) for t, r in zip(truths, results)]
+def grade_all(truths, results, bar_count: int, seed, model=None) -> tuple[list, str]:
+    """Per-case rows and the tables. Broken-bar cases get the position's identifiability
+    from the generator's physics (blind/identifiability.py; cached in the work dir)."""
+    if model is None and any(grading.needs_position(t) for t in truths):
+        from exudyn_rotor import default_model_path
+        from exudyn_rotor.model.loader import load_model
+        model = load_model(str(default_model_path()))
+    rows = [grading.grade(t, r, bar_count, position=grading.position_record(model, t))
+            for t, r in zip(truths, results)]
     for row, r in zip(rows, results):
         row["claims"] = json.dumps(grading.claimed_effects(r.get("report") or {}))
     return rows, report_text(rows, seed)
@@ -183,7 +194,7 @@ def load_results(log: Path) -> dict:
     return out
 
 
-def regrade(path: Path) -> int:
+def regrade(path: Path, model_path: str | None = None) -> int:
     """Tables again, without the loop, from a stored --out JSON (its truth and raw results)
     or from a --work folder (truth/*.json + results.jsonl; the finished cases only)."""
     path = Path(path)
@@ -200,7 +211,13 @@ def regrade(path: Path) -> int:
             raise SystemExit(f"bench_loop_blind: {path} has no raw results (written by an older "
                              "version); rerun the benchmark")
         truths, results = d["truth"], d["results"]
-    _, text = grade_all(truths, results, 62, truths[0]["seed"])
+    model = None
+    if any(grading.needs_position(t) for t in truths):
+        from exudyn_rotor import default_model_path
+        from exudyn_rotor.model.loader import load_model
+        model = load_model(model_path or str(default_model_path()))
+    _, text = grade_all(truths, results, model.end_bars.count if model else 62,
+                        truths[0]["seed"], model)
     print(text)
     return 0
 

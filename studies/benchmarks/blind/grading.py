@@ -24,6 +24,22 @@ Definitions (issue 9's targets):
   the damaged group cannot be told apart (the bearings are orthotropic along y and z only), so
   the position error is the smallest circular distance, in bars, of the claimed group centre
   to any image of the true centre (``position_error_strict`` without images is kept too).
+* Is the position in the data? On this rotor the frequencies depend on where the group is
+  only through the bearings' weak y/z orthotropy, and shapes at a few sensors often do not
+  fix it either. For every broken-bar case the grader computes, with the generator's own
+  physics (``identifiability.py``, never the package), the chi2 distance between the true
+  group and the nearest group of the same side, size and bar scales whose centre lies more
+  than one bar from every image of the true centre: the written frequencies with the true
+  sigma, plus the written shapes with the case's shape noise, the modes re-paired, p and the
+  bars lost refitted (Gauss-Newton steps; an upper bound of the fully refitted distance).
+  ``bars_position_distance`` < ``POSITION_CHI2`` (4, two sigma of one parameter): the
+  position is not identifiable, and a broken-bars claim is right (``right_effects``) when the
+  side is right, the bars lost are within 0.5 bar, and the report either states that the
+  position is not determined (the loop's note "broken-bar position not determined ...") or
+  claims a position within one bar. Identifiable: the strict rule above. The strict rule is
+  kept for every case as ``right_effects_strict``. A run that did not store the report's
+  position notes (older results.jsonl) has ``bars_position_stated_undetermined`` None,
+  counted as not stated.
 """
 from __future__ import annotations
 
@@ -32,6 +48,7 @@ import numpy as np
 from .generator import SNR_ABOVE
 
 DOWN_TO_NOISE = 1.5
+POSITION_CHI2 = 4.0     # below: the broken-bar position is not identifiable from the data
 IN_LIBRARY = {"bearing_stiffness", "bearing_orthotropy", "added_mass", "shear_deformation",
               "modulus_scale", "packet_bending_stiffness", "magnetic_pull", "spin_speed",
               "broken_bars"}
@@ -117,8 +134,33 @@ def located_part(rep: dict) -> str | None:
     return None
 
 
-def grade(truth: dict, result: dict, bar_count: int = 62) -> dict:
-    """The per-case judgement (a flat dict for the tables and the CSV)."""
+def needs_position(truth: dict) -> bool:
+    """A case whose grade depends on the broken-bar position's identifiability."""
+    return truth["class"] == "broken_bars" and any(e["name"] == "broken_bars"
+                                                   for e in truth["effects"])
+
+
+def position_record(model, truth: dict) -> dict | None:
+    """The identifiability record of a broken-bar case (cached in its work dir), else None."""
+    if model is None or not needs_position(truth):
+        return None
+    from .identifiability import cached_position_distance
+    return cached_position_distance(model, truth)
+
+
+def position_stated(result: dict) -> bool | None:
+    """Does the report say the broken-bar position is not determined? None when the result
+    does not carry the report's position notes (a run before they were stored)."""
+    diag = ((result.get("report") or {}).get("diagnostics") or {})
+    if "position_notes" not in diag:
+        return None
+    return any("position not determined" in m for m in diag["position_notes"] or [])
+
+
+def grade(truth: dict, result: dict, bar_count: int = 62, position: dict | None = None) -> dict:
+    """The per-case judgement (a flat dict for the tables and the CSV). ``position``: the
+    broken-bar case's identifiability record (:func:`position_record`); without it the
+    strict rule judges the position."""
     cls, kind = truth["class"], truth["kind"]
     lib = expected_library(truth)
     verdict = result.get("verdict") or "error"
@@ -145,11 +187,22 @@ def grade(truth: dict, result: dict, bar_count: int = 62) -> dict:
         if right_eff and lib[0] == "broken_bars":
             tb = next(e for e in truth["effects"] if e["name"] == "broken_bars")
             det = bar_errors(tb, claims[0], bar_count)
-            right_eff = (det["side_ok"] and det["position_error"] is not None
-                         and det["position_error"] <= 1.0 and det["bars_lost_error"] is not None
-                         and abs(det["bars_lost_error"]) <= 0.5)
+            size_ok = det["bars_lost_error"] is not None and abs(det["bars_lost_error"]) <= 0.5
+            pos_ok = det["position_error"] is not None and det["position_error"] <= 1.0
+            right_eff = det["side_ok"] and pos_ok and size_ok
     else:
         right_eff = not names
+    right_strict = right_eff
+    if position is not None:
+        stated = position_stated(result)
+        ident = position["distance"] >= POSITION_CHI2
+        det.update({"position_identifiable": bool(ident),
+                    "position_distance": position["distance"],
+                    "position_distance_unprojected": position["distance_unprojected"],
+                    "position_stated_undetermined": stated})
+        if (not ident and lib and lib[0] == "broken_bars" and names and names[0] == "broken_bars"
+                and "side_ok" in det):
+            right_eff = bool(det["side_ok"] and size_ok and (pos_ok or stated is True))
     right_verdict = verdict == expected or (expected == "no significant residual" and lib
                                             and verdict == "effect found" and right_eff)
     if cls == "noise_only":
@@ -168,6 +221,7 @@ def grade(truth: dict, result: dict, bar_count: int = 62) -> dict:
             "expected_verdict": expected, "verdict": verdict, "claimed": "+".join(names),
             "true_effects": "+".join(e["name"] for e in truth["effects"]),
             "right_verdict": bool(right_verdict), "right_effects": bool(right_eff),
+            "right_effects_strict": bool(right_strict),
             "false_claim": bool(false_claim), "after_over_noise": r_noise,
             "error_before_pct": result.get("error_before"), "error_after_pct": result.get("error_after"),
             "time_s": result.get("time_s"), "cpu_s": result.get("cpu_s"), "n_modes": truth["n_modes_written"],
@@ -238,16 +292,32 @@ def condition_table(rows: list[dict]) -> str:
 
 
 def bars_table(rows: list[dict]) -> str:
-    """Broken-bar cases by bars lost: above noise, detected (broken_bars claimed), right."""
+    """Broken-bar cases by bars lost: above noise, detected (broken_bars claimed), right by
+    the strict rule, positions identifiable from the data, right by the identifiability-aware
+    rule (the grade); then both rates over the cases above the noise."""
     rs = [r for r in rows if r["class"] == "broken_bars"]
-    out = ["| bars lost | cases | above noise | broken_bars claimed | right (side, position, size) |",
-           "|---|---|---|---|---|"]
+    out = ["| bars lost | cases | above noise | broken_bars claimed | right strict (side, "
+           "position, size) | position identifiable | right (identifiability-aware) |",
+           "|---|---|---|---|---|---|---|"]
     for lo, hi in ((0.0, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 4.0)):
         g = [r for r in rs if lo <= r["bars_lost_true"] < hi]
         if g:
+            idf = [r.get("bars_position_identifiable") for r in g]
             out.append(f"| {lo:g}-{hi:g} | {len(g)} | {sum(r['above_noise'] for r in g)} | "
                        f"{sum('broken_bars' in r['claimed'].split('+') for r in g)} | "
+                       f"{sum(r['right_effects_strict'] for r in g)} | "
+                       f"{sum(x is True for x in idf) if any(x is not None for x in idf) else '-'} | "
                        f"{sum(r['right_effects'] for r in g)} |")
+    above = [r for r in rs if r["above_noise"]]
+    if above:
+        n_id = sum(r.get("bars_position_identifiable") is True for r in above)
+        unk = sum(r.get("bars_position_identifiable") is False
+                  and r.get("bars_position_stated_undetermined") is None for r in above)
+        out += ["", f"broken bars above the noise: right effects strict {_pct(r['right_effects_strict'] for r in above).strip()} %, "
+                f"identifiability-aware {_pct(r['right_effects'] for r in above).strip()} % "
+                f"({len(above)} cases; position identifiable in {n_id}"
+                + (f"; {unk} unidentifiable without the report's position note stored, counted "
+                   "as not stated" if unk else "") + ")"]
     return "\n".join(out)
 
 
