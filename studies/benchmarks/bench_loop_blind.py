@@ -10,7 +10,10 @@ as ``exudyn-rotor close-loop`` does (load_model, load_measured, diagnose, build_
 prints per case class and per kind: cases, cases above the noise, right verdict %, right
 effect(s) %, false claims, median RMS error before/after, after/noise, time (median, max);
 then the false-claim rate on noise-only and out-of-library data. "Right" is defined in
-``blind/grading.py`` as issue 9's targets define it.
+``blind/grading.py`` as issue 9's targets define it; a broken-bar position that the case's data
+cannot fix (judged by the generator's own physics, ``blind/identifiability.py``, cached in
+WORK/grading_cache) is graded by side, size and the report's "position not determined"
+note, and the strict judgement is kept beside it.
 
 Run:  OPENBLAS_NUM_THREADS=1 python studies/benchmarks/bench_loop_blind.py \
           [--n-cases 170] [--seed 9] [--classes single,pairs] [--jobs 2] [--out res.json]
