@@ -28,10 +28,10 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 import json
+import multiprocessing
 import shutil
 import tempfile
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -150,13 +150,15 @@ def main(argv=None) -> int:
         if not a.resume:
             log.unlink(missing_ok=True)
         todo = [i for i in range(len(truths)) if i not in results]
-        with ProcessPoolExecutor(max_workers=min(a.jobs, MAX_JOBS)) as pool, \
+        # multiprocessing.Pool: its exit terminates the workers, so a Ctrl-C (or an error)
+        # stops at once (a ProcessPoolExecutor's exit would first run every queued case)
+        with multiprocessing.Pool(min(a.jobs, MAX_JOBS), _worker_init) as pool, \
                 open(log, "a", encoding="utf-8") as fh:
-            futs = {pool.submit(run_case, truths[i]["folder"], model_path): i for i in todo}
-            for f in tqdm(as_completed(futs), total=len(futs), desc="close-loop"):
-                i = futs[f]
-                results[i] = f.result()
-                fh.write(json.dumps({"case": i, "result": results[i]}, default=str) + "\n")
+            jobs = [(i, truths[i]["folder"], model_path) for i in todo]
+            for i, res in tqdm(pool.imap_unordered(_run_indexed, jobs), total=len(jobs),
+                               desc="close-loop"):
+                results[i] = res
+                fh.write(json.dumps({"case": i, "result": res}, default=str) + "\n")
                 fh.flush()
         results = [results[i] for i in range(len(truths))]
         rows, text = grade_all(truths, results, model.end_bars.count, a.seed, model)
@@ -168,6 +170,18 @@ def main(argv=None) -> int:
     finally:
         if not a.work:
             shutil.rmtree(work, ignore_errors=True)
+
+
+def _worker_init():
+    """Workers leave Ctrl-C to this process, which terminates them (no worker tracebacks)."""
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _run_indexed(job):
+    """(case index, run_case's result) for the worker pool."""
+    i, folder, model_path = job
+    return i, run_case(folder, model_path)
 
 
 def grade_all(truths, results, bar_count: int, seed, model=None) -> tuple[list, str]:
