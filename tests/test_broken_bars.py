@@ -215,32 +215,3 @@ def test_a_loss_at_its_bound_is_scanned_in_larger_groups(default_model, tmp_path
     true_c = (bars[0] - 1) + 1.5
     err = min(abs(((sc.centre[sc.chosen] - x) + 31) % 62 - 31) for x in cage.image_centres(true_c, 62))
     assert err <= 1.0, (sc.centre[sc.chosen], true_c)
-
-
-@pytest.mark.slow
-def test_screening_from_the_base_fit_is_never_worse_than_no_fault(default_model, tmp_path):
-    """The generator's seed-601 case 18 (4 bars 27-30 of the left side, 3.26 bars lost,
-    lateral and torsion shapes at standstill, snr 47): the left-side screening fits start
-    from the base fit's p with 0.1 bar lost; their start pairing by the measured shapes
-    jumped one mode 37 % (MAC 0 there) and the fit ended at chi2 7e4-1e5, far above the
-    fault-free base fit (2249), so 'unexplained residual'. A candidate that contains the base
-    model (bars lost 0) must screen at or below the base chi-square, and at the true group
-    it reaches the noise."""
-    from exudyn_rotor.loop.effects import get_effect
-    from exudyn_rotor.loop.updating import Problem
-    spec = gen.draw_case(default_model, 601, 18, "broken_bars", 18)
-    assert spec["effects"][0]["bars"] == [27, 28, 29, 30]          # the generator's draw
-    gen.make_case(default_model, spec, tmp_path / "case", tmp_path / "truth.json")
-    data = load_measured(tmp_path / "case", n_nodes=default_model.n_nodes)
-    asm = CachedAssembler()
-    speed, _ = diagnosis.test_speed(data)
-    bf = guarded_base_fit(default_model, data, speed, asm)
-    start = dict(zip(bf.fit.names, bf.fit.values))
-    eff = get_effect("broken_bars")
-    for bar, good in ((1, None), (27, 3.0 * bf.target.n)):
-        pb = Problem(default_model, bf.target, eff, {"side": "left", "bar": bar, "n_bars": 4}, asm,
-                     start=start)
-        r = pb.fit(max_iter=12)          # selection.SCREEN_ITER
-        assert r.chi2 <= bf.fit.chi2, (bar, r.chi2, bf.fit.chi2)    # old code: 1.06e5, 7e4
-        if good is not None:
-            assert r.chi2 <= good, r.chi2

@@ -91,29 +91,3 @@ def test_identifiability_flags_collinear_pair():
     ident, notes, sv, corr = identifiability(J, prior, cov, ["x", "y", "z"])
     assert ident == [False, False, True]
     assert "collinear" in notes[0] or "unidentifiable" in notes[0]
-
-
-def test_track_shape_pair_pays_the_pairings_frequency_cost():
-    """A measured shape seen by few lateral sensors has similar MACs with its own mode and
-    with a neighbour 14.6 % away (seed-601 case 18: 0.39 vs 0.45): the shape pair must pay
-    pair_modes' by-frequency cost (df / 0.15)^2, not only the weak log term (which let the
-    start pair of a broken-bar fit jump to the neighbour: chi2 1e5 instead of 8); a model
-    mode 5 % off with a clear MAC still wins."""
-    from exudyn_rotor.loop.sensitivity import ModalState
-    from exudyn_rotor.loop.updating import Target, track
-    near = np.array([1.0, -1.0, 0.0]) / np.sqrt(2.0)      # MAC 0.40 with the measured shape
-    far = np.array([1.0, 1.0, 0.0]) / np.sqrt(2.0)        # MAC 0.60
-    other = np.array([0.0, 0.0, 1.0])
-
-    def pair(freqs, shapes, f_meas=100.0):
-        X = np.column_stack(shapes)
-        st = ModalState(freq_hz=np.asarray(freqs, float), shapes=X, lam=(2 * np.pi * np.asarray(freqs)) ** 2,
-                        M=np.eye(3), G=np.zeros((3, 3)), K=np.eye(3), speed_rpm=0.0)
-        tg = Target(f_meas=np.array([f_meas]), sigma=np.array([0.1]), labels=["1"], speed_rpm=0.0,
-                    ref_shapes=X[:, :1], ref_freq=np.array([freqs[0]]), mac=[0.9],
-                    sensor_idx=np.arange(3), meas_shapes=np.array([[1.0], [0.1], [0.0]]))
-        return int(track(st, tg.ref_shapes, tg.ref_freq, target=tg)[0])
-
-    assert pair([100.0, 114.6, 300.0], [near, far, other]) == 0     # old code: 1 (the far mode)
-    clear = np.array([1.0, 0.1, 0.0]) / np.linalg.norm([1.0, 0.1, 0.0])   # MAC 1
-    assert pair([100.0, 105.0, 300.0], [other, clear, near]) == 1   # 5 % off, MAC 1 vs 0

@@ -44,12 +44,6 @@ RIGID_HZ = 1.0
 #: a model mode whose largest sensor amplitude is below this share of its largest amplitude
 #: does not move the sensors (round-off there): no shape to compare when tracking
 SILENT_ROUNDOFF = 1e-6
-#: relative frequency window of a pair made by a measured shape in :func:`track` (twice it
-#: when the MAC reaches SHAPE_MAC_MIN): pairing.pair_modes' freq_tol with shapes
-SHAPE_FREQ_TOL = 0.15
-SHAPE_MAC_MIN = 0.5
-#: added cost of a pair outside those windows (the assignment stays feasible)
-FAR_COST = 10.0
 CORR_MAX = 0.95
 FD_STEP = 1e-6
 #: derivative matrices are reused between LM steps while theta moved less than this (the
@@ -141,7 +135,6 @@ def track(state: ModalState, ref_shapes: np.ndarray, ref_freq: np.ndarray,
     nx = np.real(np.einsum("ij,ij->j", X.conj(), MX))
     O = num / np.outer(np.maximum(nr, 1e-300), np.maximum(nx, 1e-300))
     fref = np.asarray(ref_freq, float).copy()
-    has = None
     if target is not None and target.meas_shapes is not None and target.sensor_idx is not None:
         mac = _sensor_mac(X, target.sensor_idx, target.meas_shapes)
         # a model mode that does not move the sensors (an axial or torsion mode seen by
@@ -160,17 +153,6 @@ def track(state: ModalState, ref_shapes: np.ndarray, ref_freq: np.ndarray,
         O = np.where(has[:, None], mac, O)
         fref = np.where(has, target.f_meas, fref)
     fe = f[elastic]
-    fcost = np.zeros(O.shape)
-    if has is not None and np.any(has):
-        # a pair made by a measured shape also pays the pairing's by-frequency cost
-        # (df / SHAPE_FREQ_TOL)^2 (pairing.pair_modes' freq_tol with shapes), and none lies
-        # outside its windows (SHAPE_FREQ_TOL, twice it when the MAC reaches SHAPE_MAC_MIN):
-        # lateral sensors see a bending mode and its neighbours 5-15 % away with similar
-        # MACs (0.4), and the weak log term let a start pair jump 15-37 % (seed-601 case
-        # 18, 4 broken bars: chi2 7.7 from the true bars, 1e5 after that start pair)
-        rel = np.abs(fe[None, :] / np.asarray(target.f_meas, float)[:, None] - 1.0)
-        far = (rel > 2.0 * SHAPE_FREQ_TOL) | ((rel > SHAPE_FREQ_TOL) & (np.nan_to_num(O) < SHAPE_MAC_MIN))
-        fcost = np.where(has[:, None], (rel / SHAPE_FREQ_TOL) ** 2 + FAR_COST * far, 0.0)
     cl = np.zeros(len(fe), int)
     for k in range(1, len(fe)):
         cl[k] = cl[k - 1] + (0 if (fe[k] - fe[k - 1]) < repeated_tol * fe[k] else 1)
@@ -178,7 +160,7 @@ def track(state: ModalState, ref_shapes: np.ndarray, ref_freq: np.ndarray,
     for c in np.unique(cl):
         mem = cl == c
         S[:, mem] = np.minimum(O[:, mem].sum(axis=1, keepdims=True), 1.0)   # a subspace: <= 1
-    cost = -S + 0.5 * np.abs(np.log(fe[None, :] / fref[:, None])) + fcost
+    cost = -S + 0.5 * np.abs(np.log(fe[None, :] / fref[:, None]))
     rows, cols = linear_sum_assignment(cost)
     out = np.empty(len(R[0]), int)
     out[rows] = elastic[cols]
