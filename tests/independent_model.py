@@ -285,6 +285,21 @@ def global_matrices(model):
     return M, G, K
 
 
+def soften_lateral(model, K: np.ndarray, e: int, share: float) -> np.ndarray:
+    """A copy of the global K with shaft element ``e``'s (0-based) bending stiffness (the v,
+    w, theta, psi rows and columns of both its nodes) lowered by ``share`` (0.4 = 40 %
+    softer): a local stiffness loss for the loop's localisation tests."""
+    sh = model.shaft
+    Ke = shaft_element(sh.node_x[e + 1] - sh.node_x[e], sh.outer_d[e], sh.inner_d[e],
+                       sh.material.E, sh.material.G, sh.material.rho)[2]
+    lat = np.zeros(12, bool)
+    lat[[1, 2, 4, 5, 7, 8, 10, 11]] = True
+    ix = np.ix_(np.arange(6 * e, 6 * e + 12), np.arange(6 * e, 6 * e + 12))
+    K = K.copy()
+    K[ix] -= share * np.where(np.outer(lat, lat), Ke, 0.0)
+    return K
+
+
 # --------------------------------------------------------------------------- eigen
 def frequencies_hz(M, G, K, speed_rpm: float) -> np.ndarray:
     """Sorted non-negative natural frequencies [Hz] of M q'' + Omega G q' + K q = 0.

@@ -178,17 +178,9 @@ def test_support_with_mass_is_localised(default_model):
 @pytest.mark.slow
 def test_static_local_loss_is_not_called_frequency_dependent(default_model):
     # control for the test above: a 40 % softer lateral shaft element (a static change)
-    from exudyn_rotor.assembly.shaft_element import shaft_element
-    M, _, K = im.global_matrices(default_model)
-    sh = default_model.shaft
     e = 4
-    _, _, Ke = shaft_element(sh.node_x[e + 1] - sh.node_x[e], sh.outer_d[e], sh.inner_d[e],
-                             sh.material.E, sh.material.G, sh.material.rho)
-    lat = np.zeros(12, bool)
-    lat[[1, 2, 4, 5, 7, 8, 10, 11]] = True
-    ix = np.ix_(np.arange(6 * e, 6 * e + 12), np.arange(6 * e, 6 * e + 12))
-    K = K.copy()
-    K[ix] -= 0.4 * np.where(np.outer(lat, lat), Ke, 0.0)
+    M, _, K = im.global_matrices(default_model)
+    K = im.soften_lateral(default_model, K, e, 0.4)
     data, _ = _data(M, K, default_model, seed=5)
     d = diagnose(default_model, data, effects=["bearing_stiffness", "added_mass"], progress=False)
     rep = build_report(d)

@@ -81,18 +81,8 @@ def _fine_data(model, modify, seed=8, noise=3e-4):
 def test_refined_localisation_in_the_users_numbering(default_model):
     # a 6 % softer lateral stiffness of refined element 9 (refined nodes 9-10): the first
     # half of the user's element 5 (nodes 5-6); small enough that the mesh error dominates
-    from exudyn_rotor.assembly.shaft_element import shaft_element
-
     def soften(fine, M, K):
-        sh, e = fine.shaft, 8
-        _, _, Ke = shaft_element(sh.node_x[e + 1] - sh.node_x[e], sh.outer_d[e], sh.inner_d[e],
-                                 sh.material.E, sh.material.G, sh.material.rho)
-        lat = np.zeros(12, bool)
-        lat[[1, 2, 4, 5, 7, 8, 10, 11]] = True
-        ix = np.ix_(np.arange(6 * e, 6 * e + 12), np.arange(6 * e, 6 * e + 12))
-        K = K.copy()
-        K[ix] -= 0.06 * np.where(np.outer(lat, lat), Ke, 0.0)
-        return M, K
+        return M, im.soften_lateral(fine, K, 8, 0.06)
 
     data = _fine_data(default_model, soften)
     d = diagnose(default_model, data, effects=["bearing_stiffness", "added_mass"], progress=False)
